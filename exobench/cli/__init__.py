@@ -1,0 +1,1 @@
+"""The ``exobench`` command line."""

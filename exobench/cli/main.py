@@ -1,0 +1,50 @@
+"""``exobench``: the command-line entry point; every user error exits 2 with one line."""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from exobench._version import __version__
+from exobench.cli.listing import distractors_cmd, envs_cmd
+from exobench.cli.render import demo_cmd, render_cmd
+from exobench.errors import ExobenchError
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.version_option(__version__, prog_name="exobench")
+def cli() -> None:
+    """exobench: visual offline RL under exogenous information.
+
+    Distracted dm_control environments (Easy/Medium/Hard-Exo), rendered
+    offscreen with ground truth of what is endogenous and what is exogenous.
+    """
+
+
+cli.add_command(envs_cmd)
+cli.add_command(distractors_cmd)
+cli.add_command(render_cmd)
+cli.add_command(demo_cmd)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the CLI; turn exobench's errors into ``error: ...`` and exit code 2."""
+    try:
+        cli.main(args=argv, prog_name="exobench", standalone_mode=False)
+    except click.exceptions.Abort:
+        click.echo("aborted", err=True)
+        sys.exit(130)
+    except click.ClickException as err:
+        err.show()
+        sys.exit(err.exit_code)
+    except ExobenchError as err:
+        click.echo(f"error: {err}", err=True)
+        sys.exit(2)
+    except KeyboardInterrupt:
+        click.echo("interrupted", err=True)
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()
