@@ -139,7 +139,9 @@ class ExoEnv(gym.Env):
         self._episode = int(options["episode"]) if "episode" in options else self._episode + 1
         self._t = 0
         self._time_step = reset_with_seed(self._env, episode_seed(self.base_seed, self._episode, "task"))
-        self.distractor.reset(episode_rng(self.base_seed, self._episode, "distractor"))
+        self.distractor.reset(
+            episode_rng(self.base_seed, self._episode, f"distractor/{self.distractor.kind}")
+        )
         frame, mask = self._render()
         self._frames.clear()
         for _ in range(self.frame_stack):

@@ -10,8 +10,6 @@ import zlib
 
 import numpy as np
 
-PURPOSES = ("task", "distractor", "fixed-asset", "others")
-
 
 def _tag(purpose: str) -> int:
     return zlib.crc32(purpose.encode())

@@ -16,7 +16,9 @@ physics state; ``tests/test_distractors.py`` checks it for every kind.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
+import weakref
 
 import numpy as np
 
@@ -33,6 +35,17 @@ from exobench.render.profiles import VisualProfile  # noqa: E402
 KEY_COLOUR = np.array([3, 252, 5], dtype=np.uint8)
 FLOOR_NAMES = ("floor", "ground")
 MAX_SIZE = 2048
+_LIVE: weakref.WeakSet = weakref.WeakSet()
+
+
+@atexit.register
+def _close_all() -> None:
+    """Free GL contexts before interpreter teardown (OSMesa's own __del__ fails then)."""
+    for renderer in list(_LIVE):
+        with contextlib.suppress(Exception):
+            renderer.close()
+
+
 MIN_SIZE = 8
 
 
@@ -113,6 +126,7 @@ class SceneRenderer:
         self.camera = camera
         self._rect = mujoco.MjrRect(0, 0, self.width, self.height)
         self._buffer = np.empty((self.height, self.width, 3), dtype=np.uint8)
+        _LIVE.add(self)
 
     def _apply_key(self) -> None:
         """Key-colour the skybox texture; make a replaced floor fully transparent."""
