@@ -115,8 +115,9 @@ def _kind(name: str) -> str:
     type=click.Path(file_okay=False),
     help="Folder for kinds.png, kinds.mp4 and provenance.json.",
 )
+@click.option("--scale", default=2, show_default=True, type=int, help="Upscaling of the contact sheet.")
 @env_options
-def demo_cmd(steps, out, task, size, profile, seed, split, action_repeat) -> None:
+def demo_cmd(steps, out, scale, task, size, profile, seed, split, action_repeat) -> None:
     """Render every suite variant of one task: a contact sheet, a side-by-side clip, provenance."""
     from exobench.envs import make
     from exobench.render.media import contact_sheet, save_png, tile, write_mp4
@@ -143,7 +144,7 @@ def demo_cmd(steps, out, task, size, profile, seed, split, action_repeat) -> Non
         clips.append(frames)
         provenance[v.id] = {**env.provenance(), "frames_per_second": round(fps, 1)}
         env.close()
-    save_png(out / "kinds.png", contact_sheet(rows, labels))
+    save_png(out / "kinds.png", contact_sheet(rows, labels, scale=scale))
     length = min(len(c) for c in clips)
     write_mp4(out / "kinds.mp4", [tile([c[t] for c in clips], cols=4) for t in range(length)], scale=2)
     (out / "provenance.json").write_text(json.dumps(provenance, indent=2, default=str))

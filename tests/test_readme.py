@@ -1,0 +1,26 @@
+"""The README's Python examples run as written."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+BLOCKS = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+
+
+def test_readme_has_examples():
+    assert len(BLOCKS) >= 3
+
+
+@pytest.mark.parametrize("index", range(len(BLOCKS)))
+def test_readme_example_runs(index):
+    namespace: dict = {}
+    exec(compile(BLOCKS[index], f"README.md[python block {index}]", "exec"), namespace)
+    env = namespace.get("env")
+    if env is not None:
+        env.reset(seed=0)
+        env.step(env.action_space.sample())
+        env.close()
