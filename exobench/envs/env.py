@@ -12,8 +12,9 @@ import numpy as np
 from exobench._version import __version__
 from exobench.assets.base import check_split
 from exobench.distractors import SetupContext, make_distractor
-from exobench.envs.dmc import flatten_observation, load_task_env, physics_state, reset_with_seed, state_dim
-from exobench.envs.seeding import episode_rng, episode_seed
+from exobench.envs.dmc import load_task_env
+from exobench.envs.seeding import episode_rng
+from exobench.envs.task_env import TaskEnv
 from exobench.envs.tasks import get_task
 from exobench.errors import ConfigError
 from exobench.render.backend import backend_info, ensure_backend
@@ -61,17 +62,14 @@ class ExoEnv(gym.Env):
     ):
         self.spec_task = get_task(task)
         self.height, self.width = _size(size)
-        if not isinstance(action_repeat, int) or action_repeat < 1:
-            raise ConfigError(f"action_repeat must be a positive integer; got {action_repeat!r}")
         if not isinstance(frame_stack, int) or frame_stack < 1:
             raise ConfigError(f"frame_stack must be a positive integer; got {frame_stack!r}")
-        self.action_repeat, self.frame_stack = action_repeat, frame_stack
+        self.frame_stack = frame_stack
         self.profile = get_profile(profile)
         self.split = check_split(split)
         self.camera = self.spec_task.camera if camera is None else int(camera)
         self.want_mask = bool(exo_mask)
         self.render_mode = render_mode
-        self.base_seed = int(seed)
         self.distractor = make_distractor(distractor, **(distractor_kwargs or {}))
 
         ensure_backend()
@@ -79,30 +77,25 @@ class ExoEnv(gym.Env):
 
         check_size(self.height, self.width)
         self._renderer_cls = SceneRenderer
-        self._env = load_task_env(self.spec_task, seed=self.base_seed)
+        self.task_env = TaskEnv(self.spec_task, action_repeat=action_repeat, seed=seed)
+        self.action_repeat = self.task_env.action_repeat
         self._setup_distractor()
 
         h, w = self.distractor.frame_shape()
         self.observation_space = gym.spaces.Dict(
             {
                 "pixels": gym.spaces.Box(0, 255, (h, w, 3 * frame_stack), np.uint8),
-                "state": gym.spaces.Box(-np.inf, np.inf, (state_dim(self._env),), np.float32),
+                "state": self.task_env.observation_space,
             }
         )
-        spec = self._env.action_spec()
-        self.action_space = gym.spaces.Box(
-            spec.minimum.astype(np.float32), spec.maximum.astype(np.float32), dtype=np.float32
-        )
+        self.action_space = self.task_env.action_space
         self._frames: deque[np.ndarray] = deque(maxlen=frame_stack)
-        self._episode = -1
-        self._t = 0
         self._last_frame: np.ndarray | None = None
-        self._time_step = None
 
     # -- construction helpers ---------------------------------------------
     def _make_renderer(self, height: int, width: int, background=None):
         return self._renderer_cls(
-            self._env.physics.model.ptr, height, width, self.camera, self.profile, background
+            self.physics.model.ptr, height, width, self.camera, self.profile, background
         )
 
     def _setup_distractor(self) -> None:
@@ -116,7 +109,7 @@ class ExoEnv(gym.Env):
                 split=self.split,
                 seed=self.base_seed,
                 action_repeat=self.action_repeat,
-                model=self._env.physics.model.ptr,
+                model=self.physics.model.ptr,
                 make_renderer=self._make_renderer,
                 make_task_env=lambda s: load_task_env(self.spec_task, seed=s),
             )
@@ -126,47 +119,32 @@ class ExoEnv(gym.Env):
     @property
     def physics(self):
         """The controlled agent's dm_control Physics."""
-        return self._env.physics
+        return self.task_env.physics
+
+    @property
+    def base_seed(self) -> int:
+        return self.task_env.base_seed
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        if seed is not None and int(seed) != self.base_seed:
-            self.base_seed = int(seed)
+        reseed = seed is not None and int(seed) != self.base_seed
+        state, info = self.task_env.reset(seed=seed, options=options)
+        if reseed:
             self._setup_distractor()
-        if seed is not None:
-            self._episode = -1
-        options = options or {}
-        self._episode = int(options["episode"]) if "episode" in options else self._episode + 1
-        self._t = 0
-        self._time_step = reset_with_seed(self._env, episode_seed(self.base_seed, self._episode, "task"))
-        self.distractor.reset(
-            episode_rng(self.base_seed, self._episode, f"distractor/{self.distractor.kind}")
-        )
+        episode = self.task_env.episode
+        self.distractor.reset(episode_rng(self.base_seed, episode, f"distractor/{self.distractor.kind}"))
         frame, mask = self._render()
         self._frames.clear()
         for _ in range(self.frame_stack):
             self._frames.append(frame)
-        return self._observation(), self._info(mask)
+        return self._observation(state), self._info(info, mask)
 
     def step(self, action):
-        if self._time_step is None:
-            raise ConfigError("call reset() before step()")
-        action = np.asarray(action, dtype=np.float64).reshape(self.action_space.shape)
-        action = np.clip(action, self.action_space.low, self.action_space.high)
-        reward = 0.0
-        for _ in range(self.action_repeat):
-            self._time_step = self._env.step(action)
-            reward += float(self._time_step.reward or 0.0)
-            if self._time_step.last():
-                break
-        self._t += 1
+        state, reward, terminated, truncated, info = self.task_env.step(action)
         self.distractor.step()
         frame, mask = self._render()
         self._frames.append(frame)
-        last = self._time_step.last()
-        terminated = bool(last and self._time_step.discount == 0)
-        truncated = bool(last and not terminated)
-        return self._observation(), reward, terminated, truncated, self._info(mask)
+        return self._observation(state), reward, terminated, truncated, self._info(info, mask)
 
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":
@@ -175,27 +153,21 @@ class ExoEnv(gym.Env):
 
     def close(self) -> None:
         self.distractor.close()
-        self._env.close()
+        self.task_env.close()
         super().close()
 
     # -- internals --------------------------------------------------------
     def _render(self) -> tuple[np.ndarray, np.ndarray]:
-        frame, mask = self.distractor.render(self._env.physics)
+        frame, mask = self.distractor.render(self.physics)
         self._last_frame = frame
         return frame, mask
 
-    def _observation(self) -> dict[str, np.ndarray]:
+    def _observation(self, state: np.ndarray) -> dict[str, np.ndarray]:
         pixels = self._frames[0] if self.frame_stack == 1 else np.concatenate(self._frames, axis=-1)
-        return {"pixels": pixels, "state": flatten_observation(self._time_step.observation)}
+        return {"pixels": pixels, "state": state}
 
-    def _info(self, mask: np.ndarray) -> dict[str, Any]:
-        info: dict[str, Any] = {
-            "episode": self._episode,
-            "step": self._t,
-            "physics": physics_state(self._env.physics),
-            "exo": self.distractor.state(),
-            "discount": float(self._time_step.discount if self._time_step.discount is not None else 1.0),
-        }
+    def _info(self, info: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:
+        info["exo"] = self.distractor.state()
         if self.want_mask:
             info["exo_mask"] = mask
         return info
