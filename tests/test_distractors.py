@@ -115,7 +115,7 @@ def test_episode_k_is_independent_of_the_episodes_before_it():
     direct = exobench.make("cheetah-run", "background-video-episode", size=SIZE, seed=3)
     jumped = direct.reset(seed=3, options={"episode": 2})
     np.testing.assert_array_equal(third[0]["pixels"], jumped[0]["pixels"])
-    assert third[1]["episode"] == jumped[1]["episode"] == 2
+    assert third[1]["episode_index"] == jumped[1]["episode_index"] == 2
     assert third[1]["exo"] == jumped[1]["exo"]
     sequential.close()
     direct.close()
@@ -237,3 +237,12 @@ def test_bad_input_is_a_clear_error(kwargs, message):
     with pytest.raises((ConfigError, UnknownNameError), match=message):
         env = exobench.make(**kwargs)
         env.close()
+
+
+def test_distractor_by_import_path():
+    env = exobench.make("cheetah-run", "exobench.distractors.overlay:CornerImage", size=SIZE)
+    _, info = env.reset(seed=0)
+    assert info["exo"]["corner"] == "top-left"
+    env.close()
+    with pytest.raises(ConfigError, match="cannot load distractor"):
+        exobench.make("cheetah-run", "exobench.nowhere:Thing", size=SIZE)

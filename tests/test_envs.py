@@ -42,7 +42,7 @@ def test_spaces_and_step():
     # The newest frame is the last three channels; the oldest two repeat the first frame.
     np.testing.assert_array_equal(obs["pixels"][..., 0:3], obs["pixels"][..., 3:6])
     assert set(info["physics"]) == {"qpos", "qvel", "act"}
-    assert info["step"] == 1 and info["episode"] == 0
+    assert info["step"] == 1 and info["episode_index"] == 0
     np.testing.assert_array_equal(env.render(), obs["pixels"][..., 6:9])
     env.close()
 

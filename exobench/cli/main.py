@@ -8,6 +8,7 @@ import click
 
 from exobench._version import __version__
 from exobench.cli.listing import distractors_cmd, envs_cmd
+from exobench.cli.policies import train_policy_cmd
 from exobench.cli.render import demo_cmd, render_cmd
 from exobench.errors import ExobenchError
 
@@ -26,6 +27,7 @@ cli.add_command(envs_cmd)
 cli.add_command(distractors_cmd)
 cli.add_command(render_cmd)
 cli.add_command(demo_cmd)
+cli.add_command(train_policy_cmd)
 
 
 def main(argv: list[str] | None = None) -> None:

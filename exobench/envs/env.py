@@ -35,7 +35,7 @@ class ExoEnv(gym.Env):
     Observations are ``{"pixels": uint8 (H, W, 3 * frame_stack), "state": float32 (n,)}``.
     ``info`` carries the ground truth of every step: ``physics`` (qpos, qvel, act of
     the controlled agent), ``exo`` (the distractor's state: asset id, video frame,
-    placement, grid cell, other agents), ``episode`` and ``step``, and with
+    placement, grid cell, other agents), ``episode_index``, ``episode_seed`` and ``step``, and with
     ``exo_mask=True`` a boolean ``exo_mask`` of the exogenous pixels.
 
     Every random choice is drawn from (seed, episode index), so episode k is the
@@ -194,7 +194,15 @@ class ExoEnv(gym.Env):
 def versions() -> dict[str, str]:
     """Versions of exobench and of what its frames depend on."""
     out = {"exobench": __version__}
-    for dist in ("mujoco", "dm-control", "numpy", "opencv-python-headless", "gymnasium"):
+    for dist in (
+        "mujoco",
+        "dm-control",
+        "numpy",
+        "opencv-python-headless",
+        "gymnasium",
+        "torch",
+        "stable-baselines3",
+    ):
         try:
             out[dist] = importlib.metadata.version(dist)
         except importlib.metadata.PackageNotFoundError:

@@ -83,7 +83,7 @@ class TaskEnv(gym.Env):
     def info(self) -> dict[str, Any]:
         discount = self.time_step.discount
         return {
-            "episode": self.episode,
+            "episode_index": self.episode,
             "episode_seed": self.episode_seed,
             "step": self.t,
             "physics": physics_state(self.dm_env.physics),
