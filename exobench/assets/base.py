@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass
 import cv2
 import numpy as np
 
-from exobench.errors import ConfigError
+from exobench.errors import AssetError, ConfigError
 
 SPLITS = ("train", "eval")
 
@@ -70,22 +70,31 @@ def random_crop(
     height: int,
     width: int,
     min_scale: float = 0.3,
+    flip: bool = True,
 ) -> Crop:
     """A crop of the target aspect ratio covering ``min_scale``..1 of the image's side."""
     ih, iw = shape[:2]
     aspect = width / height
     max_h = min(ih, iw / aspect)
-    h = max(4.0, max_h * rng.uniform(min_scale, 1.0))
-    w = h * aspect
-    x = rng.uniform(0, iw - w)
-    y = rng.uniform(0, ih - h)
-    return Crop(int(x), int(y), max(1, int(w)), max(1, int(h)), bool(rng.integers(2)))
+    h = max(1.0, max_h * (rng.uniform(min_scale, 1.0) if min_scale < 1 else 1.0))
+    w = min(float(iw), h * aspect)
+    x = rng.uniform(0, iw - w) if iw > w else 0.0
+    y = rng.uniform(0, ih - h) if ih > h else 0.0
+    flipped = bool(rng.integers(2)) if flip else False
+    return Crop(int(x), int(y), max(1, int(w)), max(1, int(h)), flipped)
 
 
 class ImageSource(ABC):
-    """A set of images, each with a name, a split and a licence."""
+    """A set of images, each with a name, a split and a licence.
+
+    ``min_scale`` and ``flip`` set the augmentation of :meth:`sample`: large
+    photos are cropped (0.3..1 of their side) and flipped for diversity; the
+    small images of a real dataset (STL-10, CIFAR-10) are shown whole.
+    """
 
     name: str = "images"
+    min_scale: float = 0.3
+    flip: bool = True
 
     @abstractmethod
     def items(self, split: str) -> list[str]:
@@ -99,6 +108,16 @@ class ImageSource(ABC):
     def licence(self, item: str) -> tuple[str, str]:
         """(licence, origin) of an item."""
 
+    def split_items(self, split: str) -> list[str]:
+        """:meth:`items`, listed once per source object."""
+        cache = self.__dict__.setdefault("_split_items", {})
+        if split not in cache:
+            items = self.items(check_split(split))
+            if not items:
+                raise AssetError(f"image source {self.name!r} has no {split} items")
+            cache[split] = items
+        return cache[split]
+
     def record(self, item: str, split: str, transform: str = "") -> AssetRecord:
         licence, origin = self.licence(item)
         ident = f"{self.name}/{item}" + (f"#{transform}" if transform else "")
@@ -108,11 +127,17 @@ class ImageSource(ABC):
         self, rng: np.random.Generator, split: str, height: int, width: int
     ) -> tuple[np.ndarray, AssetRecord]:
         """A random patch (crop, scale jitter, flip) of a random item, resized."""
-        items = self.items(check_split(split))
+        items = self.split_items(split)
         item = items[int(rng.integers(len(items)))]
         image = self.load(item)
-        crop = random_crop(rng, image.shape, height, width)
+        crop = random_crop(rng, image.shape, height, width, self.min_scale, self.flip)
         return crop.apply(image, height, width), self.record(item, split, crop.tag())
+
+    def describe(self) -> dict[str, object]:
+        """Item counts per split and the licences, for ``exobench assets list``."""
+        counts = {split: len(self.items(split)) for split in SPLITS}
+        licences = sorted({self.licence(i)[0] for split in SPLITS for i in self.items(split)[:1000]})
+        return {"items": counts, "licences": licences}
 
 
 class Video(ABC):
@@ -136,6 +161,9 @@ class VideoSource(ABC):
     @abstractmethod
     def sample(self, rng: np.random.Generator, split: str, height: int, width: int) -> Video:
         """A random video of one split at (height, width)."""
+
+    def describe(self) -> dict[str, object]:
+        return {}
 
 
 def ping_pong(start: int, step: int, length: int) -> int:

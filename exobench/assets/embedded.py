@@ -171,6 +171,9 @@ class PanZoomVideos(VideoSource):
         record = AssetRecord(self.name, item, f"{self.name}/{item}#{tag}", split, licence, origin)
         return PanZoomVideo(small, start, end, self.length, height, width, record)
 
+    def describe(self) -> dict[str, object]:
+        return {**self.photos.describe(), "clip_frames": self.length}
+
     def _downscaled(self, item: str, image: np.ndarray, scale: float) -> np.ndarray:
         if scale >= 1:
             return image

@@ -7,6 +7,7 @@ import sys
 import click
 
 from exobench._version import __version__
+from exobench.cli.assets import assets_cmd
 from exobench.cli.listing import distractors_cmd, envs_cmd
 from exobench.cli.policies import train_policy_cmd
 from exobench.cli.render import demo_cmd, render_cmd
@@ -28,6 +29,7 @@ cli.add_command(distractors_cmd)
 cli.add_command(render_cmd)
 cli.add_command(demo_cmd)
 cli.add_command(train_policy_cmd)
+cli.add_command(assets_cmd)
 
 
 def main(argv: list[str] | None = None) -> None:
