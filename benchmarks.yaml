@@ -14,7 +14,7 @@ suites:
   easy-exo:
     summary: low diversity, no time correlation
     tasks: [cheetah-run, walker-walk, humanoid-walk]
-    variants: [easy-clean, easy-image]
+    variants: [easy-clean, easy-image, shift-easy, shift-medium, shift-hard]
     qualities: [random, medium-replay, medium, medium-expert, expert]
   medium-exo:
     summary: low diversity or simple time correlation

@@ -51,8 +51,11 @@ def test_demo_renders_every_variant(tmp_path):
     out = exobench("demo", "--steps", "3", "--size", "24", "--out", str(tmp_path / "d"))
     assert out.returncode == 0, out.stderr
     meta = json.loads((tmp_path / "d" / "provenance.json").read_text())
-    assert len(meta) == 8 and meta["hard-grid"]["distractor"]["kind"] == "multi-agent-grid"
-    assert cv2.imread(str(tmp_path / "d" / "kinds.png")).shape[0] > 8 * 24
+    from exobench.envs import VARIANTS
+
+    assert len(meta) == len(VARIANTS) and meta["hard-grid"]["distractor"]["kind"] == "multi-agent-grid"
+    assert meta["shift-hard"]["distractor"]["params"]["camera"]["scale"] == 0.3
+    assert cv2.imread(str(tmp_path / "d" / "kinds.png")).shape[0] > len(VARIANTS) * 24
 
 
 @pytest.mark.parametrize(

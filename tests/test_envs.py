@@ -8,7 +8,7 @@ import pytest
 from conftest import SIZE, run_episode
 
 import exobench
-from exobench.envs import env_ids, get_task
+from exobench.envs import VARIANTS, env_ids, get_task
 from exobench.envs.dmc import flatten_observation, load_task_env, reset_with_seed
 from exobench.envs.seeding import episode_seed
 from exobench.envs.tasks import SUITE_TASKS
@@ -79,7 +79,7 @@ def test_episode_ends_with_time_limit_truncation():
 def test_gymnasium_ids():
     ids = env_ids()
     assert "exobench/cheetah-run-hard-video-v0" in ids
-    assert len(ids) == len(SUITE_TASKS) * 9
+    assert len(ids) == len(SUITE_TASKS) * (1 + len(VARIANTS))
     env = gym.make("exobench/cheetah-run-medium-side-v0", size=SIZE)
     obs, _ = env.reset(seed=0)
     assert obs["pixels"].shape == (SIZE, 2 * SIZE, 3)

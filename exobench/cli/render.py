@@ -74,14 +74,14 @@ def render_cmd(distractor, steps, out, task, size, profile, seed, split, action_
         exo_mask=True,
     )
     start = time.perf_counter()
-    frames, masks, reward = rollout(env, steps, seed, desc=kind)
+    frames, masks, reward = rollout(env, steps, seed, desc=env.distractor.kind)
     elapsed = time.perf_counter() - start
     out = Path(out)
     write_mp4(out, frames)
     picks = np.linspace(0, len(frames) - 1, 6).round().astype(int)
     sheet = contact_sheet(
         [[frames[i] for i in picks], [_mask_image(frames[i], masks[i]) for i in picks]],
-        [kind, "exogenous (magenta)"],
+        [env.distractor.kind, "exogenous (magenta)"],
     )
     save_png(out.with_suffix(".png"), sheet)
     meta = {
@@ -98,11 +98,11 @@ def render_cmd(distractor, steps, out, task, size, profile, seed, split, action_
     )
 
 
-def _kind(name: str) -> str:
+def _kind(name: str) -> str | dict:
     """A distractor kind from a kind name or a suite variant id (hard-video)."""
     for v in VARIANTS:
         if name == v.id:
-            return v.distractor
+            return v.spec
     return name
 
 
@@ -127,7 +127,7 @@ def demo_cmd(steps, out, scale, task, size, profile, seed, split, action_repeat)
     for v in tqdm(VARIANTS, desc="suite variants", unit="variant"):
         env = make(
             task,
-            v.distractor,
+            v.spec,
             size=size,
             profile=profile,
             seed=seed,

@@ -14,7 +14,7 @@ or declare it as an entry point in the ``exobench.distractors`` group.
 
 from __future__ import annotations
 
-from exobench.distractors import background, grid, none, overlay  # noqa: F401 - registers the kinds
+from exobench.distractors import background, grid, none, overlay, shift  # noqa: F401 - registers the kinds
 from exobench.distractors.base import Distractor, SetupContext
 from exobench.distractors.registry import distractors, make_distractor, register
 

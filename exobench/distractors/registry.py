@@ -36,8 +36,28 @@ def make_distractor(spec: Any = "none", **params: Any):
             raise ConfigError(f"a distractor config needs a 'kind'; got keys {sorted(spec)}")
         params = {**{k: v for k, v in spec.items() if k != "kind"}, **params}
         spec = spec["kind"]
-    cls = distractors.get(str(spec))
+    spec = str(spec)
+    if "+" in spec:
+        from exobench.distractors.composite import Composite, split_params
+
+        parts = spec.split("+")
+        routed = split_params(parts, dict(params))
+        built = [_build(part, p) for part, p in zip(parts, routed, strict=True)]
+        return Composite(built[0], built[1:])
+    distractor = _build(spec, params)
+    from exobench.distractors.shift import Modifier
+
+    if isinstance(distractor, Modifier):
+        raise ConfigError(
+            f"{spec!r} changes how a frame-producing kind draws: compose it, e.g. 'none+{spec}' "
+            f"or 'background-image-fixed+{spec}'"
+        )
+    return distractor
+
+
+def _build(name: str, params: dict[str, Any]):
+    cls = distractors.get(name)
     try:
         return cls(**params)
     except TypeError as err:
-        raise ConfigError(f"bad parameters for distractor {spec!r}: {err}") from None
+        raise ConfigError(f"bad parameters for distractor {name!r}: {err}") from None

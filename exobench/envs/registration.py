@@ -22,7 +22,7 @@ def register_envs() -> None:
     for task in SUITE_TASKS:
         _register(f"exobench/{task}-v0", task=task)
         for v in VARIANTS:
-            _register(f"exobench/{task}-{v.id}-v0", task=task, distractor=v.distractor)
+            _register(f"exobench/{task}-{v.id}-v0", task=task, distractor=v.spec)
 
 
 def _register(env_id: str, **kwargs) -> None:

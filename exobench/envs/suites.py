@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 from exobench.errors import UnknownNameError
 
@@ -14,15 +15,33 @@ class Variant:
     suite: str
     name: str
     distractor: str
+    params: dict[str, Any] = field(default_factory=dict)
+    explicit_id: str | None = None
 
     @property
     def id(self) -> str:
-        return f"{self.suite.removesuffix('-exo')}-{self.name}"
+        return self.explicit_id or f"{self.suite.removesuffix('-exo')}-{self.name}"
+
+    @property
+    def spec(self) -> str | dict[str, Any]:
+        """What ``exobench.make`` takes as its distractor."""
+        return {"kind": self.distractor, **self.params} if self.params else self.distractor
 
 
 VARIANTS: tuple[Variant, ...] = (
     Variant("easy-exo", "clean", "none"),
     Variant("easy-exo", "image", "background-image-fixed"),
+    # V-D4RL's distracting datasets: a fixed background, camera and colour shift at one scale.
+    *(
+        Variant(
+            "easy-exo",
+            f"shift-{level}",
+            "background-image-fixed+camera+colour",
+            {"difficulty": level},
+            explicit_id=f"shift-{level}",
+        )
+        for level in ("easy", "medium", "hard")
+    ),
     Variant("medium-exo", "corner", "corner-image"),
     Variant("medium-exo", "side", "side-image"),
     Variant("medium-exo", "video", "background-video-fixed"),

@@ -126,6 +126,8 @@ class SceneRenderer:
         self.camera = camera
         self._rect = mujoco.MjrRect(0, 0, self.width, self.height)
         self._buffer = np.empty((self.height, self.width, 3), dtype=np.uint8)
+        # Called after each scene update with (scene.camera, data): may move the GL cameras.
+        self.camera_hooks: list = []
         _LIVE.add(self)
 
     def _apply_key(self) -> None:
@@ -156,6 +158,8 @@ class SceneRenderer:
             mujoco.mjtCatBit.mjCAT_ALL,
             self._scene,
         )
+        for hook in self.camera_hooks:
+            hook(self._scene.camera, data)
         mujoco.mjr_render(self._rect, self._scene, self._ctx)
         mujoco.mjr_readPixels(self._buffer, None, self._rect, self._ctx)
 
