@@ -347,3 +347,14 @@ def test_extraction_refuses_path_escapes(tmp_path):
     bad_zip.write_bytes(bytes(raw))
     with pytest.raises(AssetError, match="CRC"):
         safe_extract(bad_zip, tmp_path / "out2")
+
+
+def test_dep5_patterns_span_folders_and_names():
+    stanzas = parse_dep5(
+        "Files: *\nLicense: GPL-2\n\nFiles: Help/* Media/* Projects\nLicense: CC-BY-SA-3.0\n\n"
+        "Files: 16.04/Fossa_by_Jasper_Roks.jpg\nLicense: CC-BY-4.0\n"
+    )
+    assert licence_for("usr/share/scratch/Media/Backgrounds/Indoors/hall.jpg", stanzas)[0] == "CC-BY-SA-3.0"
+    assert licence_for("usr/share/scratch/bin/tool.png", stanzas)[0] == "GPL-2"
+    licence, basis = licence_for("usr/share/backgrounds/Fossa_by_Jasper_Roks.jpg", stanzas)
+    assert licence == "CC-BY-4.0" and "by file name" in basis

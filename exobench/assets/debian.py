@@ -56,37 +56,48 @@ def parse_dep5(text: str) -> list[tuple[list[str], str]]:
     return stanzas
 
 
-def _pattern_matches(path_parts: list[str], pattern: str) -> bool:
+def _path_match(parts: list[str], pattern: str) -> bool:
+    """Does ``pattern``, or a tail of it of two parts or more, match a trailing part of the path?
+
+    DEP-5 patterns name paths in the source tree, not where files are installed,
+    and their ``*`` spans folders: ``Media/*`` matches ``usr/share/scratch/Media/a/b.jpg``.
+    """
     if pattern == "*":
         return True
+    suffixes = ["/".join(parts[i:]) for i in range(len(parts))]
     pattern_parts = pattern.split("/")
-    # Source paths and installed paths share the folders nearest the file, not the top:
-    # try the pattern and its shorter tails ("photos/nature/*" -> "nature/*"), never "*" alone.
-    for start in range(len(pattern_parts)):
-        tail_pattern = pattern_parts[start:]
-        if start and len(tail_pattern) < 2:
-            break
-        tail = "/".join(path_parts[-len(tail_pattern) :])
-        if len(tail_pattern) <= len(path_parts) and fnmatch.fnmatch(tail, "/".join(tail_pattern)):
-            return True
-    return False
+    tails = [
+        "/".join(pattern_parts[i:])
+        for i in range(len(pattern_parts))
+        if i == 0 or len(pattern_parts) - i >= 2
+    ]
+    return any(fnmatch.fnmatchcase(sfx, tail) for tail in tails for sfx in suffixes)
+
+
+def _name_match(parts: list[str], pattern: str) -> bool:
+    """The weaker match: the pattern's file name (not a bare wildcard) matches the file's."""
+    name = pattern.rsplit("/", 1)[-1]
+    return name.strip("*?") != "" and fnmatch.fnmatchcase(parts[-1], name)
 
 
 def licence_for(path: str, stanzas: list[tuple[list[str], str]]) -> tuple[str, str]:
-    """The licence of an installed file and the DEP-5 pattern it was matched by.
+    """The licence of an installed file and how it was matched, from DEP-5 stanzas.
 
-    DEP-5 patterns name paths in the source tree, not where files are installed,
-    so a pattern matches when it, or a tail of it of two parts or more, matches
-    the same number of trailing parts of the installed path. The last matching
-    stanza wins, as DEP-5 prescribes; the pattern used is recorded per image.
+    The last stanza whose pattern matches the path wins, as DEP-5 prescribes. When
+    only the catch-all ``*`` matches by path, a stanza that names the file by its
+    name (a wallpaper listed under the source folder it came from) wins over it.
     """
     parts = path.split("/")
-    found = ("unknown (no DEP-5 stanza matched)", "")
+    by_path, by_name = None, None
     for patterns, licence in stanzas:
         for pattern in patterns:
-            if _pattern_matches(parts, pattern):
-                found = (licence, pattern)
-    return found
+            if _path_match(parts, pattern):
+                by_path = (licence, pattern)
+            elif _name_match(parts, pattern):
+                by_name = (licence, f"{pattern} (matched by file name)")
+    if by_name and (by_path is None or by_path[1] == "*"):
+        return by_name
+    return by_path or ("unknown (no DEP-5 stanza matched)", "")
 
 
 def _run(args: list[str], cwd: Path | None = None) -> str:
