@@ -14,12 +14,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_the_paper_suites_are_complete():
-    suites = load_benchmarks(ROOT / "benchmarks.yaml")
+    suites = load_benchmarks(ROOT / "benchmarks.yaml").suites
     for name in SUITES:
         assert set(suites[name].variants) == {v.id for v in suite_variants(name)}
         assert suites[name].tasks == ("cheetah-run", "walker-walk", "humanoid-walk")
         assert suites[name].settings["size"] == 84
-    assert suites["tiny"].settings["size"] == 48
+    assert suites["smoke"].tasks == ("cartpole-swingup",)
 
 
 @pytest.mark.parametrize(
@@ -34,6 +34,15 @@ def test_the_paper_suites_are_complete():
         ("suites: {a: {tasks: [cheetah-run]}}", "needs variants, qualities"),
         ("suites: [1, 2", "not valid YAML"),
         ("version: 1", "top-level 'suites:'"),
+        (
+            "suites: {a: {tasks: [cheetah-run], variants: [hard-video], qualities: [random], colour: 1}}",
+            "unknown keys",
+        ),
+        (
+            "suites: {a: {tasks: [cheetah-run], variants: [hard-video], qualities: [random], size: big}}",
+            "size must be int",
+        ),
+        ("suits: {}\nsuites: {}", "unknown top-level keys"),
     ],
 )
 def test_bad_files(tmp_path, text, message):

@@ -12,7 +12,7 @@ import numpy as np
 from exobench._version import __version__
 from exobench.assets.base import check_split
 from exobench.distractors import SetupContext, make_distractor
-from exobench.envs.dmc import load_task_env
+from exobench.envs.dmc import flatten_observation, load_task_env, physics_state
 from exobench.envs.seeding import episode_rng
 from exobench.envs.task_env import TaskEnv
 from exobench.envs.tasks import get_task
@@ -145,6 +145,27 @@ class ExoEnv(gym.Env):
         frame, mask = self._render()
         self._frames.append(frame)
         return self._observation(state), reward, terminated, truncated, self._info(info, mask)
+
+    def replay(self, trajectory: dict[str, np.ndarray], episode: int):
+        """Render a recorded episode: yield ``(frame, state, info)`` for each of its states.
+
+        The physics is restored from ``trajectory`` (qpos, qvel, act per state); the
+        distractor runs as in episode ``episode`` of this environment's seed. The
+        state vector is the task's observation of the restored physics.
+        """
+        phys = self.physics
+        task = self.task_env.dm_env.task
+        self.distractor.reset(episode_rng(self.base_seed, episode, f"distractor/{self.distractor.kind}"))
+        for t in range(len(trajectory["qpos"])):
+            with phys.reset_context():
+                phys.data.qpos[:] = trajectory["qpos"][t]
+                phys.data.qvel[:] = trajectory["qvel"][t]
+                phys.data.act[:] = trajectory["act"][t]
+            if t:
+                self.distractor.step()
+            frame, mask = self._render()
+            info = {"episode_index": episode, "step": t, "physics": physics_state(phys)}
+            yield frame, flatten_observation(task.get_observation(phys)), self._info(info, mask)
 
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":

@@ -1,0 +1,126 @@
+"""``exobench generate`` and ``exobench show``: build the suites' datasets and look at them."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+
+def _csv(value: str | None) -> list[str] | None:
+    return [v.strip() for v in value.split(",") if v.strip()] if value else None
+
+
+@click.command("generate")
+@click.option(
+    "--suite", required=True, help="A suite of benchmarks.yaml: easy-exo, medium-exo, hard-exo, smoke."
+)
+@click.option(
+    "--config",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="benchmarks.yaml to read [default: ./benchmarks.yaml, else the shipped one].",
+)
+@click.option("--preset", default=None, help="tiny, small or paper (the file's presets).")
+@click.option("--tasks", default=None, help="Comma-separated subset of the suite's tasks.")
+@click.option("--variants", default=None, help="Comma-separated subset of the suite's variants.")
+@click.option("--qualities", default=None, help="Comma-separated subset of the suite's qualities.")
+@click.option("--episodes", type=int, default=None, help="Episodes per quality (overrides the preset).")
+@click.option("--size", type=int, default=None, help="Frame size (overrides the preset).")
+@click.option("--profile", type=click.Choice(["fast", "standard"]), default=None)
+@click.option("--seed", type=int, default=None, help="Base seed of trajectories and distractors.")
+@click.option("--exo-mask", is_flag=True, default=None, help="Also store the exogenous pixel mask.")
+@click.option("--workers", type=int, default=0, help="Render processes [default: all cores].")
+@click.option(
+    "--policies",
+    type=click.Path(file_okay=False),
+    default=None,
+    help="A train-policy run folder to use instead of the shipped policies.",
+)
+@click.option("--out", type=click.Path(file_okay=False), default="datasets", show_default=True)
+@click.option("--resume", is_flag=True, help="Finish datasets a stopped run left partly written.")
+@click.option("--overwrite", is_flag=True, help="Rebuild datasets that already exist.")
+def generate_cmd(
+    suite,
+    config,
+    preset,
+    tasks,
+    variants,
+    qualities,
+    episodes,
+    size,
+    profile,
+    seed,
+    exo_mask,
+    workers,
+    policies,
+    out,
+    resume,
+    overwrite,
+) -> None:
+    """Build every (task, variant, quality) dataset of SUITE into HDF5 shards under --out.
+
+    Behaviour trajectories are collected once per (task, quality) and rendered into every
+    variant by restoring each physics state. Each dataset folder gets metadata.json,
+    shard_*.h5 and preview.png.
+    """
+    import os
+
+    from exobench.benchmarks import load_benchmarks
+    from exobench.datasets.generate import generate
+    from exobench.datasets.plan import plan
+
+    benchmarks = load_benchmarks(config)
+    overrides = {"episodes": episodes, "size": size, "profile": profile, "seed": seed, "exo_mask": exo_mask}
+    specs = plan(benchmarks, suite, preset, _csv(tasks), _csv(variants), _csv(qualities), overrides)
+    workers = workers or os.cpu_count() or 1
+    click.echo(
+        f"{len(specs)} datasets of suite {suite!r}{f' (preset {preset})' if preset else ''} -> {out}, "
+        f"{workers} worker(s)"
+    )
+    report = generate(specs, out, workers=workers, resume=resume, overwrite=overwrite, policies=policies)
+    click.echo(f"\n{'dataset':<44} {'status':<8} {'episodes':>8} {'steps':>8} {'return':>8} {'frames':>8}")
+    for s in report.datasets:
+        click.echo(
+            f"{s['id']:<44} {s['status']:<8} {s['episodes']:>8} {s['steps']:>8} {s['return_mean']:>8.1f} "
+            f"{s['frames_rendered']:>8}"
+        )
+    click.echo(
+        f"rendered {report.frames} frames in {report.seconds:.1f} s ({report.frames_per_second:.0f} frames/s)"
+    )
+
+
+@click.command("show")
+@click.argument("dataset", type=click.Path(exists=True, file_okay=False))
+def show_cmd(dataset) -> None:
+    """Print a dataset's metadata and statistics, and where its preview is."""
+    path = Path(dataset)
+    meta_path = path / "metadata.json"
+    if not meta_path.is_file():
+        raise click.ClickException(f"{path} has no metadata.json: not a (finished) exobench dataset")
+    meta = json.loads(meta_path.read_text())
+    r = meta["return"]
+    click.echo(f"{meta['dataset_id']}  ({meta['suite']}, format v{meta['format_version']})")
+    click.echo(
+        f"  task {meta['task']}, variant {meta['variant']} ({meta['distractor']['kind']}), quality {meta['quality']}"
+    )
+    click.echo(
+        f"  {meta['episodes']} episodes, {meta['steps']} steps, frames {tuple(meta['frame_shape'])}, "
+        f"{len(meta['shards'])} shards"
+    )
+    click.echo(f"  return mean {r['mean']:.1f} std {r['std']:.1f} min {r['min']:.1f} max {r['max']:.1f}")
+    policy = meta.get("behaviour_policy")
+    if policy and policy.get("quality"):
+        click.echo(f"  behaviour: {policy['quality']}")
+    click.echo(
+        f"  renderer: {meta['renderer'].get('mujoco_gl')} / {meta['renderer'].get('gl_renderer', '?')}, "
+        f"profile {meta['renderer']['profile']['name']}"
+    )
+    click.echo("  versions: " + ", ".join(f"{k} {v}" for k, v in meta["versions"].items()))
+    click.echo(
+        f"  assets: {len(meta['assets'])} ({', '.join(sorted({a['licence'] for a in meta['assets']})) or 'none'})"
+    )
+    click.echo(f"  command: {meta['command']}")
+    if (path / "preview.png").is_file():
+        click.echo(f"  preview: {path / 'preview.png'}")

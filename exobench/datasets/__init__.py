@@ -1,0 +1,1 @@
+"""Datasets: generation into HDF5 shards, and loading."""
