@@ -102,9 +102,8 @@ def show_cmd(dataset) -> None:
     meta = json.loads(meta_path.read_text())
     r = meta["return"]
     click.echo(f"{meta['dataset_id']}  ({meta['suite']}, format v{meta['format_version']})")
-    click.echo(
-        f"  task {meta['task']}, variant {meta['variant']} ({meta['distractor']['kind']}), quality {meta['quality']}"
-    )
+    kind = meta["distractor"]["kind"]
+    click.echo(f"  task {meta['task']}, variant {meta['variant']} ({kind}), quality {meta['quality']}")
     click.echo(
         f"  {meta['episodes']} episodes, {meta['steps']} steps, frames {tuple(meta['frame_shape'])}, "
         f"{len(meta['shards'])} shards"
@@ -112,15 +111,16 @@ def show_cmd(dataset) -> None:
     click.echo(f"  return mean {r['mean']:.1f} std {r['std']:.1f} min {r['min']:.1f} max {r['max']:.1f}")
     policy = meta.get("behaviour_policy")
     if policy and policy.get("quality"):
-        click.echo(f"  behaviour: {policy['quality']}")
+        q = policy["quality"]
+        at = f" at step {q['step']}" if "step" in q else ""
+        click.echo(f"  behaviour: {meta['quality']} policy{at} of `{policy['command']}`")
     click.echo(
         f"  renderer: {meta['renderer'].get('mujoco_gl')} / {meta['renderer'].get('gl_renderer', '?')}, "
         f"profile {meta['renderer']['profile']['name']}"
     )
     click.echo("  versions: " + ", ".join(f"{k} {v}" for k, v in meta["versions"].items()))
-    click.echo(
-        f"  assets: {len(meta['assets'])} ({', '.join(sorted({a['licence'] for a in meta['assets']})) or 'none'})"
-    )
+    licences = ", ".join(sorted({a["licence"] for a in meta["assets"]})) or "none"
+    click.echo(f"  assets: {len(meta['assets'])} ({licences})")
     click.echo(f"  command: {meta['command']}")
     if (path / "preview.png").is_file():
         click.echo(f"  preview: {path / 'preview.png'}")
