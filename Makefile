@@ -11,6 +11,7 @@ APT_PACKAGES := libegl1 libegl-mesa0 libgl1-mesa-dri libopengl0 libosmesa6
 .PHONY: demo test lint bench system-deps venv clean
 
 demo: venv
+	$(BIN)/exobench generate --suite smoke --preset tiny --out demo/datasets
 	$(BIN)/exobench demo --out demo
 
 test: venv

@@ -24,6 +24,7 @@ SETTINGS = {
     "episodes": int,
     "seed": int,
     "exo_mask": bool,
+    "episodes_per_shard": int,
 }
 SUITE_KEYS = {"summary", "tasks", "variants", "qualities", *SETTINGS}
 TOP_KEYS = {"version", "defaults", "suites", "presets"}

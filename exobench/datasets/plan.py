@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from exobench.benchmarks import Benchmarks
-from exobench.datasets.generate import DatasetSpec
+from exobench.datasets.generate import EPISODES_PER_SHARD, DatasetSpec
 from exobench.envs.suites import get_variant
 from exobench.envs.tasks import get_task
 from exobench.errors import ConfigError, UnknownNameError
@@ -69,6 +69,7 @@ def plan(
                         seed=int(settings.get("seed", 0)),
                         source=str(settings.get("source", "embedded")),
                         exo_mask=bool(settings.get("exo_mask", False)),
+                        episodes_per_shard=int(settings.get("episodes_per_shard", EPISODES_PER_SHARD)),
                     )
                 )
     return specs

@@ -1,0 +1,198 @@
+"""Reading an exobench dataset: episodes, a D4RL-style view, and a training sampler.
+
+Random access into gzip chunks is slow (about one batch of 256 a second), so
+:meth:`Dataset.pixels` decompresses the frames once into an uncompressed ``.npy``
+next to the dataset and memory-maps it: batches are then gathered from the page
+cache, and resident memory does not grow with the dataset.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from exobench.errors import ConfigError
+
+STEP_KEYS = ("actions", "rewards", "discounts", "terminations", "truncations")
+CACHE_CHUNK = 1024
+
+
+@dataclass(frozen=True)
+class _Shard:
+    path: Path
+    obs_start: np.ndarray  # within the shard
+    step_start: np.ndarray
+
+
+class Dataset:
+    """An exobench dataset folder (metadata.json + shard_*.h5)."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        meta = self.path / "metadata.json"
+        if not meta.is_file():
+            raise ConfigError(f"{self.path} is not a finished exobench dataset: it has no metadata.json")
+        self.metadata: dict[str, Any] = json.loads(meta.read_text())
+        self.shards: list[_Shard] = []
+        for name in self.metadata["shards"]:
+            shard = self.path / name
+            if not shard.is_file():
+                raise ConfigError(
+                    f"{shard} is missing: the dataset is incomplete (run exobench verify or regenerate)"
+                )
+            with h5py.File(shard, "r") as f:
+                self.shards.append(_Shard(shard, f["episodes/obs_start"][()], f["episodes/step_start"][()]))
+        lengths = np.concatenate([np.diff(s.step_start) for s in self.shards]).astype(np.int64)
+        self.lengths = lengths
+        self.obs_offsets = np.concatenate([[0], np.cumsum(lengths + 1)]).astype(np.int64)
+        self.step_offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+        self._where = [(i, e) for i, s in enumerate(self.shards) for e in range(len(s.step_start) - 1)]
+
+    def __len__(self) -> int:
+        return len(self.lengths)
+
+    @property
+    def num_steps(self) -> int:
+        return int(self.step_offsets[-1])
+
+    @property
+    def num_observations(self) -> int:
+        return int(self.obs_offsets[-1])
+
+    def episode(self, index: int, pixels: bool = True) -> dict[str, np.ndarray]:
+        """Episode ``index``: observations (T+1 rows), steps (T rows), physics and exo ground truth."""
+        shard_index, e = self._where[index]
+        shard = self.shards[shard_index]
+        o0, o1 = int(shard.obs_start[e]), int(shard.obs_start[e + 1])
+        s0, s1 = int(shard.step_start[e]), int(shard.step_start[e + 1])
+        out: dict[str, np.ndarray] = {}
+        with h5py.File(shard.path, "r") as f:
+            if pixels:
+                out["pixels"] = f["observations/pixels"][o0:o1]
+            out["state"] = f["observations/state"][o0:o1]
+            for key in STEP_KEYS:
+                out[key] = f[key][s0:s1]
+            for key in ("qpos", "qvel", "act"):
+                out[f"physics/{key}"] = f[f"physics/{key}"][o0:o1]
+            for key, ds in f["exo"].items() if "exo" in f else ():
+                values = ds[o0:o1]
+                if "table" in ds.attrs:
+                    table = json.loads(ds.attrs["table"])
+                    values = np.asarray([table[v] for v in values])
+                out[f"exo/{key}"] = values
+            if "exo_mask" in f:
+                out["exo_mask"] = f["exo_mask"][o0:o1]
+        return out
+
+    def episodes(self, pixels: bool = True):
+        for i in range(len(self)):
+            yield self.episode(i, pixels=pixels)
+
+    def _gather(self, key: str) -> np.ndarray:
+        parts = []
+        for shard in self.shards:
+            with h5py.File(shard.path, "r") as f:
+                parts.append(f[key][()])
+        return np.concatenate(parts)
+
+    def qlearning_dataset(self, pixels: bool = False) -> dict[str, np.ndarray]:
+        """D4RL's ``qlearning_dataset``: one row per step, ``next_observations`` inside its episode.
+
+        Observations are the state vectors, or with ``pixels=True`` the frames (from the
+        memory-mapped cache). A pair never crosses an episode boundary: the next
+        observation of an episode's last step is that episode's final observation.
+        """
+        steps = np.arange(self.num_steps)
+        episode = np.searchsorted(self.step_offsets, steps, side="right") - 1
+        obs_rows = self.obs_offsets[episode] + (steps - self.step_offsets[episode])
+        observations = self.pixels() if pixels else self._gather("observations/state")
+        out = {key: self._gather(key) for key in STEP_KEYS}
+        return {
+            "observations": observations[obs_rows],
+            "next_observations": observations[obs_rows + 1],
+            "actions": out["actions"],
+            "rewards": out["rewards"],
+            "terminals": out["terminations"],
+            "timeouts": out["truncations"],
+            "episode": episode,
+        }
+
+    def pixels(self) -> np.memmap:
+        """All frames, uncompressed and memory-mapped (written once into ``_cache/pixels.npy``)."""
+        cache = self.path / "_cache" / "pixels.npy"
+        shape = (self.num_observations, *self.metadata["frame_shape"])
+        if cache.is_file():
+            mm = np.load(cache, mmap_mode="r")
+            if mm.shape == shape:
+                return mm
+        cache.parent.mkdir(exist_ok=True)
+        tmp = cache.with_name("pixels.tmp.npy")
+        mm = np.lib.format.open_memmap(tmp, mode="w+", dtype=np.uint8, shape=shape)
+        row = 0
+        for shard in self.shards:
+            with h5py.File(shard.path, "r") as f:
+                ds = f["observations/pixels"]
+                for i in range(0, len(ds), CACHE_CHUNK):
+                    block = ds[i : i + CACHE_CHUNK]
+                    mm[row : row + len(block)] = block
+                    row += len(block)
+        mm.flush()
+        del mm
+        tmp.replace(cache)
+        return np.load(cache, mmap_mode="r")
+
+    def sampler(self, batch_size: int = 256, frame_stack: int = 3, max_k: int = 15, seed: int = 0) -> Sampler:
+        return Sampler(self, batch_size, frame_stack, max_k, seed)
+
+
+class Sampler:
+    """Random batches of frame-stacked ``(x_t, a_t, x_{t+k}, k)`` for representation learning.
+
+    ``x`` is ``(B, 3 * frame_stack, H, W)`` uint8 (frames t-2, t-1, t, repeated at the
+    episode start); ``k`` is uniform in 1..max_k, cut so that t+k stays in the episode
+    (ACRO's multi-step inverse model). Everything is gathered from the memory map.
+    """
+
+    def __init__(self, dataset: Dataset, batch_size: int, frame_stack: int, max_k: int, seed: int):
+        if batch_size < 1 or frame_stack < 1 or max_k < 1:
+            raise ConfigError("batch_size, frame_stack and max_k must be positive")
+        self.dataset, self.batch_size, self.frame_stack, self.max_k = dataset, batch_size, frame_stack, max_k
+        self.rng = np.random.default_rng(seed)
+        self.frames = dataset.pixels()
+        self.actions = dataset._gather("actions")
+
+    def stack(self, obs_rows: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
+        offsets = np.arange(-(self.frame_stack - 1), 1)
+        rows = np.maximum(obs_rows[:, None] + offsets[None, :], episode_start[:, None])
+        frames = self.frames[rows.ravel()].reshape(len(obs_rows), self.frame_stack, *self.frames.shape[1:])
+        b, s, h, w, c = frames.shape
+        return np.ascontiguousarray(frames.transpose(0, 1, 4, 2, 3).reshape(b, s * c, h, w))
+
+    def sample(self) -> dict[str, np.ndarray]:
+        d = self.dataset
+        steps = self.rng.integers(d.num_steps, size=self.batch_size)
+        episode = np.searchsorted(d.step_offsets, steps, side="right") - 1
+        t = steps - d.step_offsets[episode]
+        room = d.lengths[episode] - t  # observation t+room is the episode's last
+        k = np.minimum(self.rng.integers(1, self.max_k + 1, size=self.batch_size), room)
+        start = d.obs_offsets[episode]
+        return {
+            "obs": self.stack(start + t, start),
+            "action": self.actions[steps],
+            "next_obs": self.stack(start + t + k, start),
+            "k": k,
+        }
+
+    def __iter__(self):
+        while True:
+            yield self.sample()
+
+
+def load(path: str | Path) -> Dataset:
+    """Open an exobench dataset folder."""
+    return Dataset(path)
