@@ -201,7 +201,7 @@ def test_bad_input(benchmarks, tmp_path):
         plan(benchmarks, "impossible-exo")
     with pytest.raises(ConfigError, match="not in suite"):
         plan(benchmarks, "hard-exo", tasks=["cartpole-swingup"])
-    with pytest.raises(ConfigError, match="ships no behaviour policies for cheetah-run|not a policy folder"):
+    with pytest.raises(ConfigError, match=r"not a policy folder"):
         specs = plan(benchmarks, "hard-exo", tasks=["cheetah-run"], qualities=["expert"], overrides=FAST)
         generate(specs, tmp_path, workers=1, progress=False, policies=tmp_path / "nope")
     blocker = tmp_path / "file"
