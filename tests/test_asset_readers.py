@@ -87,6 +87,13 @@ def test_cifar10_round_trip(tmp_path):
     np.testing.assert_array_equal(source.load("test_batch/00000"), images[3])
 
 
+def test_cifar_batches_of_every_pickle_protocol_load():
+    data = np.arange(2 * 3072, dtype=np.uint8).reshape(2, 3072)
+    for protocol in (2, 4, 5):
+        batch = safe_load_pickle(pickle.dumps({b"data": data, b"labels": [0, 1]}, protocol=protocol))
+        np.testing.assert_array_equal(batch[b"data"], data)
+
+
 class _Evil:
     def __reduce__(self):
         return (os.system, ("touch pwned",))

@@ -52,7 +52,17 @@ def test_no_working_backend_names_the_packages():
     assert "libegl1 libegl-mesa0 libgl1-mesa-dri libopengl0" in message[0] and "libosmesa6" in message[0]
 
 
-def test_mujoco_imported_first_is_a_clear_error():
-    out = _python("import mujoco, exobench; exobench.make('cheetah-run', size=16)")
+def test_mujoco_and_dm_control_imported_first_still_render_offscreen():
+    out = _python(
+        "import mujoco, dm_control.suite, exobench; env = exobench.make('cheetah-run', size=16);"
+        "obs, _ = env.reset(seed=0);"
+        "print(env.provenance()['renderer']['mujoco_gl'], int(obs['pixels'].std() > 0))"
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["egl", "1"]
+
+
+def test_pyopengl_imported_first_is_a_clear_error():
+    out = _python("import OpenGL.GL, exobench; exobench.make('cheetah-run', size=16)")
     assert out.returncode != 0
-    assert "Import exobench first, or set MUJOCO_GL=egl" in out.stderr
+    assert "PyOpenGL was imported before exobench chose the egl backend" in out.stderr

@@ -246,3 +246,48 @@ def test_distractor_by_import_path():
     env.close()
     with pytest.raises(ConfigError, match="cannot load distractor"):
         exobench.make("cheetah-run", "exobench.nowhere:Thing", size=SIZE)
+
+
+@pytest.mark.parametrize("task", ["reacher-hard", "finger-spin", "fish-upright"])
+def test_renderer_follows_what_tasks_change_at_reset(task):
+    """Tasks resize and hide targets in the physics model each episode; frames must show that."""
+    env = exobench.make(task, "background-image-fixed", size=SIZE, profile="standard", exo_mask=True)
+    import mujoco
+
+    for episode in range(2):
+        _, info = env.reset(seed=0, options={"episode": episode})
+        frame = env.render()
+        # The reference: a fresh mujoco.Renderer on the physics' own (task-modified) model.
+        model = env.physics.model.ptr
+        with mujoco.Renderer(model, SIZE, SIZE) as reference:
+            reference.update_scene(env.physics.data.ptr, camera=env.camera)
+            expected = reference.render()
+        keep = ~info["exo_mask"]
+        np.testing.assert_array_equal(frame[keep], expected[keep])
+    env.close()
+
+
+def test_corner_image_on_a_non_square_frame():
+    env = exobench.make(
+        "cheetah-run",
+        "corner-image",
+        size=(64, 32),
+        exo_mask=True,
+        distractor_kwargs={"scale": 0.8, "corner": "bottom-right"},
+    )
+    _, info = env.reset(seed=0)
+    assert info["exo"]["placement"] == [64 - 26, 32 - 26, 26, 26] and info["exo_mask"].sum() == 26 * 26
+    env.close()
+
+
+def test_reseeding_redraws_every_fixed_choice():
+    reseeded = exobench.make("cheetah-run", "background-image-fixed+colour", size=SIZE, seed=0)
+    reseeded.reset(seed=0)
+    frame_reseeded = reseeded.reset(seed=5)[0]["pixels"]
+    fresh = exobench.make("cheetah-run", "background-image-fixed+colour", size=SIZE, seed=5)
+    np.testing.assert_array_equal(frame_reseeded, fresh.reset(seed=5)[0]["pixels"])
+    assert [a["id"] for a in reseeded.provenance()["assets"]] == [
+        a["id"] for a in fresh.provenance()["assets"]
+    ]
+    reseeded.close()
+    fresh.close()

@@ -135,31 +135,44 @@ def test_killed_run_resumes(tmp_path):
         "--task",
         "cartpole-swingup",
         "--steps",
-        "400",
+        "500",
         "--eval-every",
-        "100",
+        "125",
         "--eval-episodes",
         "1",
         "--learning-starts",
         "50",
         "--action-repeat",
-        "4",
+        "8",
         "--out",
         str(out),
-    ]
+    ]  # 125-step episodes
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    state = out / "resume" / "state.json"
     deadline = time.time() + 240
-    while not (out / "resume" / "state.json").exists() and time.time() < deadline:
-        time.sleep(0.2)
+    while time.time() < deadline:  # kill once two episodes and their checkpoint are on disk
+        if state.exists() and json.loads(state.read_text())["step"] >= 250:
+            break
+        time.sleep(0.1)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    saved = json.loads((out / "resume" / "state.json").read_text())["step"]
-    assert saved < 400
+    saved = json.loads(state.read_text())["step"]
+    assert 250 <= saved < 500
     done = subprocess.run([*args, "--resume"], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     card = json.loads((out / "card.json").read_text())
-    assert card["final"] and [c["step"] for c in card["checkpoints"]] == [100, 200, 300, 400]
-    indices = [int(load_episode(p)["index"]) for p in episode_files(out / "replay")]
-    assert indices == list(range(len(indices)))
-    seeds = [int(load_episode(p)["seed"]) for p in episode_files(out / "replay")]
-    assert len(set(seeds)) == len(seeds)
+    assert card["final"] and [c["step"] for c in card["checkpoints"]] == [125, 250, 375, 500]
+    episodes = [load_episode(p) for p in episode_files(out / "replay")]
+    assert [int(e["index"]) for e in episodes] == [0, 1, 2, 3]
+    assert len({int(e["seed"]) for e in episodes}) == 4  # no seed repeated after the resume
+    assert [int(e["start_step"]) for e in episodes] == [0, 125, 250, 375]
+
+
+def test_bad_weight_files_are_clear_errors(tmp_path):
+    np.save(tmp_path / "plain.npy", np.zeros(3))
+    (tmp_path / "plain.npy").rename(tmp_path / "plain.npz")
+    with pytest.raises(ConfigError, match="not a readable policy file"):
+        Policy.load(tmp_path / "plain.npz")
+    (tmp_path / "broken.npz").write_bytes(b"PK\x03\x04garbage")
+    with pytest.raises(ConfigError, match="not a readable policy file"):
+        Policy.load(tmp_path / "broken.npz")

@@ -103,10 +103,9 @@ class RestrictedUnpickler(pickle.Unpickler):
         ("numpy._core.multiarray", "_reconstruct"),
         ("numpy", "ndarray"),
         ("numpy", "dtype"),
-        (
-            "_codecs",
-            "encode",
-        ),  # how Python 3 pickles bytes at protocol 2; turns text into bytes, nothing else
+        ("_codecs", "encode"),  # Python 3 pickles bytes so at protocol 2: text to bytes, nothing else
+        ("numpy.core.numeric", "_frombuffer"),  # protocol 5: an array from a buffer
+        ("numpy._core.numeric", "_frombuffer"),
     }
 
     def find_class(self, module: str, name: str):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import fnmatch
 import json
+import re
 import shutil
 import subprocess
 import tempfile
@@ -34,6 +35,7 @@ DEFAULT_PACKAGES = (
     "palapeli-data",
     "puzzle-jigsaw",
 )
+PACKAGE_NAME = re.compile(r"[a-z0-9][a-z0-9.+-]+")
 # Icons and documentation are not photos.
 SKIP_PREFIXES = ("usr/share/doc/", "usr/share/icons/", "usr/share/pixmaps/", "usr/share/help/")
 
@@ -130,6 +132,8 @@ def add_deb(deb: Path, out: Path, index: dict, max_side: int = 512, min_side: in
     """Unpack one .deb, add its images to ``out`` and ``index``; return how many."""
     package = _run(["dpkg-deb", "-f", str(deb), "Package"]).strip()
     version = _run(["dpkg-deb", "-f", str(deb), "Version"]).strip()
+    if not PACKAGE_NAME.fullmatch(package):  # Debian policy's package names; never a path
+        raise AssetError(f"{deb} names its package {package!r}, which is not a valid Debian package name")
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         _run(["dpkg-deb", "-x", str(deb), str(root)])
@@ -149,7 +153,7 @@ def add_deb(deb: Path, out: Path, index: dict, max_side: int = 512, min_side: in
             if scale < 1:
                 size = (round(image.shape[1] * scale), round(image.shape[0] * scale))
                 image = cv2.resize(image, size, interpolation=cv2.INTER_AREA)
-            item = f"{package}/{Path(rel).with_suffix('').as_posix().replace('/', '__')}"
+            item = f"{package}/{rel}"  # the installed path, extension included: unique in a package
             target = out / f"{item}.png"
             target.parent.mkdir(parents=True, exist_ok=True)
             cv2.imwrite(str(target), image)

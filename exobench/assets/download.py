@@ -87,6 +87,13 @@ def fetch(url: str, target: Path, progress: bool = True) -> Path:
                 fh.write(block)
                 bar.update(len(block))
         bar.close()
+    if total is not None:
+        expected = int(total) + (have if resumed else 0)
+        got = part.stat().st_size
+        if got < expected:  # a dropped connection reads as an early end: keep the .part to resume
+            raise AssetError(
+                f"download of {url} stopped at {got} of {expected} bytes: run the command again to resume"
+            )
     part.replace(target)
     return target
 
@@ -116,7 +123,10 @@ def safe_extract(archive: Path, dest: Path) -> None:
                 check(m.name)
                 if not (m.isfile() or m.isdir()):
                     raise AssetError(f"{archive} holds {m.name!r}, a link or device: refused")
-            tf.extractall(dest, members=members)
+            if hasattr(tarfile, "data_filter"):  # drops setuid bits and ownership (Python >= 3.10.12)
+                tf.extractall(dest, members=members, filter="data")
+            else:
+                tf.extractall(dest, members=members)
     except tarfile.TarError as err:
         raise AssetError(f"{archive} is not a readable tar or zip archive: {err}") from None
 
@@ -144,7 +154,11 @@ def download(
         raise AssetError(
             f"{archive.name} fails its MD5 check (expected {expected}); moved to {bad}, download again"
         )
-    safe_extract(archive, dest)
+    try:
+        safe_extract(archive, dest)
+    except AssetError:
+        archive.replace(archive.with_name(archive.name + ".bad"))  # so that the next run downloads again
+        raise
     if not (dest / spec.expect).exists():
         raise AssetError(f"{archive.name} unpacked without {spec.expect}: not the expected archive")
     record = {"name": name, "url": url or spec.url, "md5": expected, "sha256": _digest(archive, "sha256")}

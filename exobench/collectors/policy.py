@@ -11,6 +11,7 @@ rescaled to the action bounds.
 from __future__ import annotations
 
 import json
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -139,10 +140,13 @@ def load_weights(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any
     if not path.is_file():
         raise ConfigError(f"policy file {path} not found")
     try:
-        with np.load(path, allow_pickle=False) as data:
+        data = np.load(path, allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise ValueError("not an .npz archive of named arrays")
+        with data:
             arrays = {k: data[k] for k in data.files if k != META_KEY}
             meta = json.loads(str(data[META_KEY])) if META_KEY in data.files else {}
-    except (ValueError, OSError) as err:
+    except (ValueError, OSError, zipfile.BadZipFile, json.JSONDecodeError) as err:
         raise ConfigError(f"{path} is not a readable policy file: {err}") from None
     return arrays, meta
 

@@ -34,6 +34,7 @@ from exobench.envs.task_env import TaskEnv
 from exobench.errors import ConfigError
 
 EVAL_SEED_OFFSET = 1_000_003  # evaluation episodes never share seeds with training ones
+REPLAY_SIZE = 1_000_000  # SB3's default; fixed, so that a run extended by --resume trains as one run
 
 
 @dataclass
@@ -157,8 +158,6 @@ def train_policy(
     env = RecordEpisodes(
         TaskEnv(config.task, config.action_repeat, seed=config.seed), run.replay, first_episode, done_steps
     )
-    # Continue the episode numbering, so no training episode repeats a seed.
-    env.env.episode = first_episode - 1
     if state:
         model = SAC.load(run.resume / "sac.zip", env=env, device=config.device)
         model.load_replay_buffer(run.resume / "replay_buffer.pkl")
@@ -167,7 +166,7 @@ def train_policy(
             "MlpPolicy",
             env,
             learning_rate=config.learning_rate,
-            buffer_size=max(config.steps, 1),
+            buffer_size=REPLAY_SIZE,
             learning_starts=config.learning_starts,
             batch_size=config.batch_size,
             policy_kwargs={"net_arch": list(config.hidden)},
@@ -192,11 +191,14 @@ def train_policy(
 
         def _on_step(self) -> bool:
             self.bar.update(1)
+            return True
+
+        def _on_rollout_end(self) -> None:
+            # After SB3 stored the step's transition (on_step comes before that).
             if self.num_timesteps % config.eval_every == 0 or self.num_timesteps == config.steps:
                 checkpoint(
                     self.model, self.num_timesteps, elapsed + time.perf_counter() - self.start, self.bar
                 )
-            return True
 
         def _on_training_end(self) -> None:
             self.bar.close()
@@ -222,8 +224,11 @@ def train_policy(
         with open(run.log, "a") as fh:
             fh.write(json.dumps(row) + "\n")
         run.resume.mkdir(exist_ok=True)
-        sb3_model.save(run.resume / "sac.zip")
-        sb3_model.save_replay_buffer(run.resume / "replay_buffer.pkl")
+        # Write beside, then rename, state.json last: a kill at any point leaves a consistent set.
+        sb3_model.save(run.resume / "sac.tmp.zip")
+        sb3_model.save_replay_buffer(run.resume / "replay_buffer.tmp.pkl")
+        (run.resume / "sac.tmp.zip").replace(run.resume / "sac.zip")
+        (run.resume / "replay_buffer.tmp.pkl").replace(run.resume / "replay_buffer.pkl")
         tmp = run.resume / "state.json.tmp"
         tmp.write_text(json.dumps({"step": step, "wall_s": wall_s, "episodes": env.index}))
         tmp.replace(run.resume / "state.json")

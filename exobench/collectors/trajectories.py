@@ -7,6 +7,7 @@ where the episode sits in training (``start_step``, ``end_step``).
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -64,9 +65,12 @@ def save_episode(path: str | Path, arrays: dict[str, np.ndarray], **scalars: Any
 
 def load_episode(path: str | Path) -> dict[str, np.ndarray]:
     try:
-        with np.load(path, allow_pickle=False) as data:
+        data = np.load(path, allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise ValueError("not an .npz archive of named arrays")
+        with data:
             return {k: data[k] for k in data.files}
-    except (OSError, ValueError) as err:
+    except (OSError, ValueError, zipfile.BadZipFile) as err:
         raise ConfigError(f"{path} is not a readable episode file: {err}") from None
 
 
@@ -91,8 +95,10 @@ class RecordEpisodes(gym.Wrapper):
         self.start_step = 0
         self.seed = 0
 
-    def reset(self, **kwargs):
-        obs, info = self.env.reset(**kwargs)
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        # The episode index is the file index, so a resumed run continues the seeds where it
+        # stopped (SB3 passes its own seed at the first reset after a load).
+        obs, info = self.env.reset(options={**(options or {}), "episode": self.index})
         self.buffer = EpisodeBuffer()
         self.buffer.add_state(info["physics"])
         self.start_step = self.global_step

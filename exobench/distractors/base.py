@@ -67,6 +67,8 @@ class Distractor:
     def setup(self, ctx: SetupContext) -> None:
         """Bind to an environment; make the renderer once."""
         first = self.ctx is None
+        if not first and ctx.seed != self.ctx.seed:
+            self.used_assets.clear()  # a new base seed: the old fixed asset is no longer shown
         self.ctx = ctx
         if first:
             self.renderer = ctx.make_renderer(ctx.height, ctx.width, background=self.background)
@@ -90,7 +92,7 @@ class Distractor:
 
     def render(self, physics) -> tuple[np.ndarray, np.ndarray]:
         """The observed frame of ``physics`` and its exogenous mask."""
-        return self.compose(self.renderer.render(physics.data))
+        return self.compose(self.renderer.render(physics.data, physics.model))
 
     def compose(self, frame) -> tuple[np.ndarray, np.ndarray]:
         """Add exogenous information to a rendered :class:`~exobench.render.Frame`."""

@@ -112,7 +112,7 @@ class MultiAgentGrid(Distractor):
         for k, phys in enumerate(self._cell_physics(physics)):
             r, c = divmod(k, self.cols)
             y0, y1, x0, x1 = self.ys[r], self.ys[r + 1], self.xs[c], self.xs[c + 1]
-            rgb = self.renderer.render(phys.data).rgb
+            rgb = self.renderer.render(phys.data, phys.model).rgb
             if rgb.shape[:2] != (y1 - y0, x1 - x0):
                 rgb = cv2.resize(rgb, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA)
             out[y0:y1, x0:x1] = rgb

@@ -39,7 +39,7 @@ class CornerImage(_EpisodeImage):
 
     Args:
         source: the image source.
-        scale: the patch's side as a fraction of the frame's height.
+        scale: the patch's side as a fraction of the frame's shorter side.
         corner: one of ``top-left``, ``top-right``, ``bottom-left``, ``bottom-right``,
             or ``random`` (drawn per episode from the seed).
     """
@@ -63,7 +63,7 @@ class CornerImage(_EpisodeImage):
     def reset(self, rng: np.random.Generator) -> None:
         assert self.ctx is not None
         h, w = self.ctx.height, self.ctx.width
-        side = max(1, round(self.scale * h))
+        side = max(1, round(self.scale * min(h, w)))
         corner = CORNERS[int(rng.integers(4))] if self.corner == "random" else self.corner
         y = 0 if corner.startswith("top") else h - side
         x = 0 if corner.endswith("left") else w - side

@@ -87,13 +87,11 @@ class Modifier(Distractor):
             self.draw(rng)
         else:
             self.restart()
-        self.apply()
 
     def step(self) -> None:
         if self.dynamic:
             assert self._rng is not None
             self.drift(self._rng)
-            self.apply()
 
     def draw(self, rng: np.random.Generator) -> None:
         """Draw a new setting."""
@@ -103,9 +101,6 @@ class Modifier(Distractor):
 
     def drift(self, rng: np.random.Generator) -> None:
         """One step of the dynamic random walk."""
-
-    def apply(self) -> None:
-        """Write the current setting into the renderer."""
 
 
 @register("camera")
@@ -201,15 +196,13 @@ class ColourShift(Modifier):
 
     def __init__(self, **kwargs: Any):
         super().__init__(**kwargs)
-        self._renderers: list[Any] = []
         self.fixed: np.ndarray | None = None
         self.offsets: np.ndarray | None = None
 
     def attach(self, renderer) -> None:
         model = renderer.model
-        base = (model.mat_rgba[:, :3].copy(), model.geom_rgba[model.geom_matid < 0, :3].copy())
-        self._renderers.append((renderer, base))
-        n = len(base[0]) + len(base[1])
+        renderer.model_hooks.append(self._recolour)
+        n = model.nmat + int(np.sum(model.geom_matid < 0))
         if self.fixed is None or len(self.fixed) != n:
             self.fixed = np.zeros((n, 3))
             if self.mode == "fixed" and self.ctx is not None:
@@ -217,7 +210,10 @@ class ColourShift(Modifier):
         self.offsets = self.fixed.copy()
 
     def setup(self, ctx: SetupContext) -> None:
-        self.ctx = ctx  # the fixed draw needs the material count: done in attach()
+        reseeded = self.ctx is not None and ctx.seed != self.ctx.seed
+        self.ctx = ctx  # the first fixed draw needs the material count: done in attach()
+        if reseeded and self.mode == "fixed" and self.fixed is not None:
+            self.draw(dataset_rng(ctx.seed, f"{self.kind}/fixed-setting"))
 
     def draw(self, rng: np.random.Generator) -> None:
         assert self.fixed is not None, "attach() first"
@@ -232,12 +228,12 @@ class ColourShift(Modifier):
         step = rng.uniform(-0.03 * self.scale, 0.03 * self.scale, self.offsets.shape)
         self.offsets = np.clip(self.offsets + step, -self.scale, self.scale)
 
-    def apply(self) -> None:
-        for renderer, (mat_rgb, geom_rgb) in self._renderers:
-            model = renderer.model
-            nmat = len(mat_rgb)
-            model.mat_rgba[:, :3] = np.clip(mat_rgb + self.offsets[:nmat], 0, 1)
-            model.geom_rgba[model.geom_matid < 0, :3] = np.clip(geom_rgb + self.offsets[nmat:], 0, 1)
+    def _recolour(self, model) -> None:
+        """Offset the (freshly synced) colours of ``model``: a renderer model hook."""
+        nmat = model.nmat
+        model.mat_rgba[:, :3] = np.clip(model.mat_rgba[:, :3] + self.offsets[:nmat], 0, 1)
+        free = model.geom_matid < 0
+        model.geom_rgba[free, :3] = np.clip(model.geom_rgba[free, :3] + self.offsets[nmat:], 0, 1)
 
     def state(self) -> dict[str, Any]:
         return {"colour_offsets": np.asarray(self.offsets, np.float32).copy()}

@@ -12,7 +12,7 @@ import numpy as np
 from exobench._version import __version__
 from exobench.assets.base import check_split
 from exobench.distractors import SetupContext, make_distractor
-from exobench.envs.dmc import flatten_observation, load_task_env, physics_state
+from exobench.envs.dmc import flatten_observation, load_task_env, physics_state, reset_with_seed
 from exobench.envs.seeding import episode_rng
 from exobench.envs.task_env import TaskEnv
 from exobench.envs.tasks import get_task
@@ -155,6 +155,8 @@ class ExoEnv(gym.Env):
         """
         phys = self.physics
         task = self.task_env.dm_env.task
+        # Re-run the task's episode initialisation (targets, markers) from the recorded seed.
+        reset_with_seed(self.task_env.dm_env, int(trajectory["seed"]))
         self.distractor.reset(episode_rng(self.base_seed, episode, f"distractor/{self.distractor.kind}"))
         for t in range(len(trajectory["qpos"])):
             with phys.reset_context():

@@ -76,16 +76,11 @@ def ensure_backend() -> str:
         if platform:
             os.environ.setdefault("PYOPENGL_PLATFORM", platform)
         return _chosen
-    if "mujoco" in sys.modules:
-        raise RenderBackendError(
-            "mujoco was imported before exobench chose a rendering backend and "
-            "MUJOCO_GL is unset, so MuJoCo would use GLFW, which needs a display. "
-            "Import exobench first, or set MUJOCO_GL=egl (or osmesa)."
-        )
     failures = []
     for backend in CANDIDATES:
         error = probe(backend)
         if error is None:
+            _check_pyopengl(backend)
             os.environ["MUJOCO_GL"] = backend
             os.environ["PYOPENGL_PLATFORM"] = _pyopengl_platform(backend) or backend
             _chosen = backend
@@ -97,6 +92,31 @@ def ensure_backend() -> str:
         f"Install one (on Debian/Ubuntu, apt-get install ... {packages}) "
         "or set MUJOCO_GL to a backend that works here."
     )
+
+
+def _check_pyopengl(backend: str) -> None:
+    """PyOpenGL fixes its platform when first imported: it must not be imported with another one.
+
+    MuJoCo itself may be imported before exobench (it only loads GLFW then); the
+    renderer takes the chosen backend's GLContext class directly.
+    """
+    if "OpenGL" in sys.modules and os.environ.get("PYOPENGL_PLATFORM", "") != _pyopengl_platform(backend):
+        raise RenderBackendError(
+            f"PyOpenGL was imported before exobench chose the {backend} backend, "
+            f"so it cannot render offscreen. Set MUJOCO_GL={backend} PYOPENGL_PLATFORM={backend} "
+            "in the environment, or import exobench (and render once) before anything that imports OpenGL."
+        )
+
+
+def gl_context_class(backend: str):
+    """MuJoCo's GLContext for ``backend`` (``mujoco.GLContext`` follows MUJOCO_GL at its import)."""
+    if backend == "egl":
+        from mujoco.egl import GLContext
+    elif backend == "osmesa":
+        from mujoco.osmesa import GLContext
+    else:
+        from mujoco import GLContext
+    return GLContext
 
 
 def backend_info() -> dict[str, str]:

@@ -22,9 +22,9 @@ import weakref
 
 import numpy as np
 
-from exobench.render.backend import ensure_backend
+from exobench.render.backend import ensure_backend, gl_context_class
 
-ensure_backend()
+_BACKEND = ensure_backend()
 
 import mujoco  # noqa: E402 - the backend must be chosen first
 
@@ -35,6 +35,7 @@ from exobench.render.profiles import VisualProfile  # noqa: E402
 KEY_COLOUR = np.array([3, 252, 5], dtype=np.uint8)
 FLOOR_NAMES = ("floor", "ground")
 MAX_SIZE = 2048
+SYNCED_FIELDS = ("geom_size", "geom_rgba", "site_size", "site_rgba", "mat_rgba")
 _LIVE: weakref.WeakSet = weakref.WeakSet()
 
 
@@ -100,13 +101,15 @@ class SceneRenderer:
         if background is not None:
             self.mode = "key" if fast and background.floor != "blend" else "segmentation"
         self.floor_ids = floor_geoms(self.model)
+        # Called after each sync with the renderer's model: re-apply visual overrides.
+        self.model_hooks: list = []
         if self.mode == "key":
             self._apply_key()
         vis = self.model.vis.global_
         vis.offwidth = max(int(vis.offwidth), self.width)
         vis.offheight = max(int(vis.offheight), self.height)
 
-        self._gl = mujoco.GLContext(self.width, self.height)
+        self._gl = gl_context_class(_BACKEND)(self.width, self.height)
         self._gl.make_current()
         self._ctx = mujoco.MjrContext(self.model, mujoco.mjtFontScale.mjFONTSCALE_150)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._ctx)
@@ -143,10 +146,27 @@ class SceneRenderer:
             texels = model.tex_data[start : start + count * channels].reshape(count, channels)
             texels[:, :3] = KEY_COLOUR
         if self.background is not None and self.background.floor == "replace":
-            for geom in self.floor_ids:
-                model.geom_rgba[geom, 3] = 0.0
-                if model.geom_matid[geom] >= 0:
-                    model.mat_rgba[model.geom_matid[geom], 3] = 0.0
+            self.model_hooks.append(self._transparent_floor)
+            self._transparent_floor(model)
+
+    def _transparent_floor(self, model) -> None:
+        for geom in self.floor_ids:
+            model.geom_rgba[geom, 3] = 0.0
+            if model.geom_matid[geom] >= 0:
+                model.mat_rgba[model.geom_matid[geom], 3] = 0.0
+
+    def sync(self, source) -> None:
+        """Copy the visual fields a task may change at reset from ``source``, then re-apply overrides.
+
+        dm_control tasks resize, recolour or hide geoms in ``initialize_episode`` (reacher's
+        target, fish's and finger's markers) by writing to the physics model; the renderer's
+        private copy must follow, or it would draw the targets of its first episode.
+        """
+        source = getattr(source, "ptr", source)
+        for name in SYNCED_FIELDS:
+            getattr(self.model, name)[:] = getattr(source, name)
+        for hook in self.model_hooks:
+            hook(self.model)
 
     def _draw(self, data: mujoco.MjData) -> None:
         mujoco.mjv_updateScene(
@@ -163,9 +183,15 @@ class SceneRenderer:
         mujoco.mjr_render(self._rect, self._scene, self._ctx)
         mujoco.mjr_readPixels(self._buffer, None, self._rect, self._ctx)
 
-    def render(self, data) -> Frame:
-        """Render ``data`` (an MjData, or dm_control's wrapper, of this model's structure)."""
+    def render(self, data, model=None) -> Frame:
+        """Render ``data`` (an MjData, or dm_control's wrapper, of this model's structure).
+
+        With ``model`` (the physics model that ``data`` belongs to), first :meth:`sync`
+        the visual fields that tasks change between episodes.
+        """
         data = getattr(data, "ptr", data)
+        if model is not None:
+            self.sync(model)
         self._gl.make_current()
         self._draw(data)
         rgb = self._buffer[::-1].copy()
