@@ -21,46 +21,12 @@ import sys
 import time
 
 import numpy as np
+from _common import bare_loop
 
 import exobench
 from exobench.envs.suites import VARIANTS
-from exobench.render import ensure_backend, get_profile
-
-try:  # dm_control's model compiler notes would clutter the table
-    from absl import logging as absl_logging
-
-    absl_logging.set_verbosity(absl_logging.ERROR)
-except ImportError:
-    pass
 
 GOAL = 0.8
-
-
-def bare_loop(task: str, size: int, profile: str, frames: int, action_repeat: int = 2) -> float:
-    """Frames/s of dm_control stepping + a persistent mujoco.Renderer."""
-    ensure_backend()
-    import mujoco
-    from dm_control import suite
-
-    domain, name = task.split("-", 1)
-    env = suite.load(domain, name, task_kwargs={"random": 0})
-    model = env.physics.model.ptr.__copy__()
-    get_profile(profile).apply(model)
-    renderer = mujoco.Renderer(model, size, size)
-    rng = np.random.default_rng(0)
-    spec = env.action_spec()
-    env.reset()
-    start = time.perf_counter()
-    for _ in range(frames):
-        action = rng.uniform(spec.minimum, spec.maximum)
-        for _ in range(action_repeat):
-            if env.step(action).last():
-                env.reset()
-        renderer.update_scene(env.physics.data.ptr, camera=0)
-        renderer.render()
-    fps = frames / (time.perf_counter() - start)
-    renderer.close()
-    return fps
 
 
 def exobench_loop(task: str, kind: str, size: int, profile: str, frames: int) -> float:
@@ -90,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", help="also write the results to this JSON file")
     args = parser.parse_args(argv)
 
-    kinds = [v.distractor for v in VARIANTS]
+    kinds = list(dict.fromkeys(v.distractor for v in VARIANTS))
     samples: dict[str, list[float]] = {"bare": [], **{k: [] for k in kinds}}
     for r in range(args.rounds):
         print(f"round {r + 1}/{args.rounds}", file=sys.stderr)

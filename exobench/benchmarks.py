@@ -25,6 +25,7 @@ SETTINGS = {
     "seed": int,
     "exo_mask": bool,
     "episodes_per_shard": int,
+    "random_share": float,
 }
 SUITE_KEYS = {"summary", "tasks", "variants", "qualities", *SETTINGS}
 TOP_KEYS = {"version", "defaults", "suites", "presets"}

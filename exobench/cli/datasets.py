@@ -31,6 +31,12 @@ def _csv(value: str | None) -> list[str] | None:
 @click.option("--profile", type=click.Choice(["fast", "standard"]), default=None)
 @click.option("--seed", type=int, default=None, help="Base seed of trajectories and distractors.")
 @click.option("--exo-mask", is_flag=True, default=None, help="Also store the exogenous pixel mask.")
+@click.option(
+    "--random-share",
+    type=float,
+    default=None,
+    help="Share of uniform random actions mixed into the medium/expert policies (0-1).",
+)
 @click.option("--workers", type=int, default=0, help="Render processes [default: all cores].")
 @click.option(
     "--policies",
@@ -53,6 +59,7 @@ def generate_cmd(
     profile,
     seed,
     exo_mask,
+    random_share,
     workers,
     policies,
     out,
@@ -72,7 +79,14 @@ def generate_cmd(
     from exobench.datasets.plan import plan
 
     benchmarks = load_benchmarks(config)
-    overrides = {"episodes": episodes, "size": size, "profile": profile, "seed": seed, "exo_mask": exo_mask}
+    overrides = {
+        "episodes": episodes,
+        "size": size,
+        "profile": profile,
+        "seed": seed,
+        "exo_mask": exo_mask,
+        "random_share": random_share,
+    }
     specs = plan(benchmarks, suite, preset, _csv(tasks), _csv(variants), _csv(qualities), overrides)
     workers = workers or os.cpu_count() or 1
     click.echo(

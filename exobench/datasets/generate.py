@@ -55,7 +55,8 @@ class DatasetSpec:
 
     @property
     def id(self) -> str:
-        return f"{self.task}-{self.variant}-{self.quality}"
+        mix = f"-mix{self.random_share:g}" if self.random_share and self.quality != "random" else ""
+        return f"{self.task}-{self.variant}-{self.quality}{mix}"
 
     def distractor(self) -> str | dict[str, Any]:
         """The distractor spec for exobench.make, with the asset source where the kind takes one."""
@@ -112,6 +113,7 @@ def render_shard(job: tuple[DatasetSpec, list[str], list[int], str]) -> tuple[st
         builder.add_steps(trajectory, episode)
     builder.assets = {r.id: r.to_dict() for r in env.distractor.used_assets.values()}
     env.distractor.used_assets.clear()
+    builder.provenance = _provenance(env)
     builder.write(Path(path))
     return path, frames, time.perf_counter() - start
 
@@ -126,11 +128,25 @@ def dataset_state(folder: Path) -> str:
     return "absent"
 
 
-def _metadata(spec: DatasetSpec, folder: Path, files: list[Path], card: dict | None, command: str) -> dict:
-    import h5py
-
+def _provenance(env) -> dict[str, Any]:
+    """What rendered a shard: the distractor, frame shape, versions and GL renderer."""
     from exobench.envs.env import versions
     from exobench.render.backend import backend_info
+
+    return {
+        "distractor": env.distractor.describe(),
+        "frame_shape": [*env.distractor.frame_shape(), 3],
+        "versions": versions(),
+        "renderer": {
+            **backend_info(),
+            "profile": env.profile.to_dict(),
+            "mask_method": getattr(env.distractor.renderer, "mode", "none"),
+        },
+    }
+
+
+def _metadata(spec: DatasetSpec, folder: Path, files: list[Path], card: dict | None, command: str) -> dict:
+    import h5py
 
     shards = sorted(folder.glob("shard_*.h5"))
     assets: dict[str, dict] = {}
@@ -141,7 +157,7 @@ def _metadata(spec: DatasetSpec, folder: Path, files: list[Path], card: dict | N
                 assets[a["id"]] = a
             returns.extend(f["episodes/return"][()].tolist())
             lengths.extend(f["episodes/length"][()].tolist())
-    env = _env_for(spec)
+            provenance = json.loads(f.attrs["provenance"])
     quality_card = None
     if card is not None:
         quality_card = {
@@ -161,11 +177,11 @@ def _metadata(spec: DatasetSpec, folder: Path, files: list[Path], card: dict | N
         "task": spec.task,
         "variant": spec.variant,
         "quality": spec.quality,
-        "distractor": env.distractor.describe(),
+        "distractor": provenance["distractor"],
         "episodes": len(lengths),
         "steps": int(sum(lengths)),
         "observations": int(sum(lengths) + len(lengths)),
-        "frame_shape": [*env.distractor.frame_shape(), 3],
+        "frame_shape": provenance["frame_shape"],
         "return": {
             "mean": float(np.mean(returns)),
             "std": float(np.std(returns)),
@@ -175,12 +191,8 @@ def _metadata(spec: DatasetSpec, folder: Path, files: list[Path], card: dict | N
         "shards": [s.name for s in shards],
         "behaviour_policy": quality_card,
         "trajectory_seeds": "episode k of quality q: dm_control reset from episode_seed(seed, k, 'task')",
-        "versions": versions(),
-        "renderer": {
-            **backend_info(),
-            "profile": env.profile.to_dict(),
-            "mask_method": getattr(env.distractor.renderer, "mode", "none"),
-        },
+        "versions": provenance["versions"],
+        "renderer": provenance["renderer"],
         "assets": sorted(assets.values(), key=lambda a: a["id"]),
         "command": command,
     }

@@ -70,6 +70,7 @@ def plan(
                         source=str(settings.get("source", "embedded")),
                         exo_mask=bool(settings.get("exo_mask", False)),
                         episodes_per_shard=int(settings.get("episodes_per_shard", EPISODES_PER_SHARD)),
+                        random_share=float(settings.get("random_share", 0.0)),
                     )
                 )
     return specs

@@ -16,7 +16,8 @@ steps has T+1 observations, the reset observation first)::
                           with the strings in the attribute ``exo/<key>.attrs["table"]``
     exo_mask              (N_obs, H, W) bool, when asked for
 
-The file's attributes hold ``complete=True`` and the JSON of the assets shown. No
+The file's attributes hold ``complete=True``, the JSON of the assets shown and of what
+rendered it (distractor, versions, GL renderer). No
 timestamps are written, so the same episodes give the same bytes.
 """
 
@@ -48,6 +49,7 @@ class ShardBuilder:
         self.truncations: list[np.ndarray] = []
         self.episodes: dict[str, list[Any]] = {"index": [], "seed": [], "return": [], "length": []}
         self.assets: dict[str, dict] = {}
+        self.provenance: dict[str, Any] = {}
 
     def add_observation(
         self, frame: np.ndarray, state: np.ndarray, info: dict, mask: np.ndarray | None
@@ -121,6 +123,7 @@ class ShardBuilder:
             put("exo_mask", np.stack(self.masks), chunked=True)
         f.attrs["format_version"] = FORMAT_VERSION
         f.attrs["assets"] = json.dumps(sorted(self.assets.values(), key=lambda a: a["id"]))
+        f.attrs["provenance"] = json.dumps(self.provenance, sort_keys=True)
         f.attrs["complete"] = True
 
 
