@@ -150,4 +150,4 @@ def demo_cmd(steps, out, scale, task, size, profile, seed, split, action_repeat)
     (out / "provenance.json").write_text(json.dumps(provenance, indent=2, default=str))
     click.echo(f"wrote {out / 'kinds.png'}, {out / 'kinds.mp4'} and {out / 'provenance.json'}")
     for vid, meta in provenance.items():
-        click.echo(f"  {vid:<15} {meta['distractor']['kind']:<26} {meta['frames_per_second']:>7.1f} frames/s")
+        click.echo(f"  {vid:<15} {meta['distractor']['kind']:<38} {meta['frames_per_second']:>7.1f} frames/s")

@@ -22,7 +22,7 @@ def contact_sheet(
     row_labels: Sequence[str] = (),
     scale: int = 2,
     gap: int = 4,
-    label_width: int = 190,
+    label_width: int | None = None,
 ) -> np.ndarray:
     """Tile rows of RGB frames (any sizes) into one RGB image with a label per row."""
     if not rows or not any(rows):
@@ -30,6 +30,10 @@ def contact_sheet(
     ch = max(f.shape[0] for r in rows for f in r) * scale
     cw = max(f.shape[1] for r in rows for f in r) * scale
     ncols = max(len(r) for r in rows)
+    if label_width is None:  # wide enough for the longest label line
+        lines = [line for label in row_labels for line in label.split("\n")]
+        widths = [cv2.getTextSize(line, cv2.FONT_HERSHEY_SIMPLEX, 0.45, 1)[0][0] for line in lines]
+        label_width = max(widths, default=0) + 14
     lw = label_width if row_labels else 0
     sheet = np.full((len(rows) * (ch + gap) + gap, lw + ncols * (cw + gap) + gap, 3), 255, np.uint8)
     for i, row in enumerate(rows):
