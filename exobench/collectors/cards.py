@@ -106,6 +106,7 @@ def write_card(out: str | Path, config, command: str, final: bool = False) -> di
         "task": config.task,
         "algorithm": "SAC (stable-baselines3) on proprioceptive state",
         "command": command,
+        "history": meta.get("history", [command]),  # every command of the run, resumes included
         "seed": config.seed,
         "steps": last["step"],
         "steps_planned": config.steps,

@@ -148,8 +148,20 @@ def train_policy(
     command = command or " ".join(shlex.quote(a) for a in sys.argv)
     from exobench.envs.env import versions
 
+    history = []
+    if resume and (run.out / "config.json").exists():
+        old = json.loads((run.out / "config.json").read_text())
+        history = old.get("history", [old["command"]])
     (run.out / "config.json").write_text(
-        json.dumps({"config": asdict(config), "command": command, "versions": versions()}, indent=2)
+        json.dumps(
+            {
+                "config": asdict(config),
+                "command": command,
+                "history": [*history, command],
+                "versions": versions(),
+            },
+            indent=2,
+        )
     )
 
     done_steps = int(state["step"]) if state else 0
