@@ -150,6 +150,11 @@ def card_markdown(card: dict[str, Any]) -> str:
         "",
         f"Command: `{card['command']}`",
         "",
+        *(
+            ["Run history (stopped and resumed): " + "; then ".join(f"`{c}`" for c in card["history"]), ""]
+            if len(card.get("history", [])) > 1
+            else []
+        ),
         f"Evaluation: {card['evaluation']}.",
         "",
         "| quality | checkpoint step | return mean | return std |",
