@@ -228,3 +228,60 @@ def test_shards_are_complete_and_compressed(hard):
         assert f.attrs["complete"]
         assert f["observations/pixels"].compression == "gzip"
         assert f["observations/pixels"].chunks[0] == 41  # one episode's 41 frames (under 64)
+
+
+def test_a_full_disk_is_a_clear_error_and_damages_nothing(benchmarks, tmp_path):
+    disk = tmp_path / "small-disk"
+    disk.mkdir()
+    mounted = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=600k", "tmpfs", str(disk)], capture_output=True
+    )
+    if mounted.returncode != 0:
+        pytest.skip("needs root to mount a small tmpfs")
+    try:
+        first = plan(
+            benchmarks,
+            "smoke",
+            variants=["easy-clean"],
+            qualities=["random"],
+            overrides={**FAST, "episodes": 1},
+        )
+        generate(first, disk, workers=1, progress=False)  # fits
+        before = _shard_bytes(disk / first[0].id)
+        big = plan(
+            benchmarks,
+            "smoke",
+            variants=["hard-video"],
+            qualities=["random"],
+            overrides={**FAST, "episodes": 40, "size": 64},
+        )
+        out = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "exobench.cli.main",
+                "generate",
+                "--suite",
+                "smoke",
+                "--variants",
+                "hard-video",
+                "--qualities",
+                "random",
+                "--episodes",
+                "40",
+                "--size",
+                "64",
+                "--workers",
+                "1",
+                "--out",
+                str(disk),
+            ],
+            capture_output=True,
+            text=True,
+        )
+        assert out.returncode == 2, out.stderr
+        assert "No space left on device" in out.stderr and "Traceback" not in out.stderr
+        assert not list((disk / big[0].id).glob("*.tmp")) if (disk / big[0].id).exists() else True
+        assert _shard_bytes(disk / first[0].id) == before  # what was written before is intact
+    finally:
+        subprocess.run(["umount", str(disk)], capture_output=True)

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import click
 
+from exobench.errors import ConfigError
+
 
 def _csv(value: str | None) -> list[str] | None:
     return [v.strip() for v in value.split(",") if v.strip()] if value else None
@@ -93,7 +95,12 @@ def generate_cmd(
         f"{len(specs)} datasets of suite {suite!r}{f' (preset {preset})' if preset else ''} -> {out}, "
         f"{workers} worker(s)"
     )
-    report = generate(specs, out, workers=workers, resume=resume, overwrite=overwrite, policies=policies)
+    try:
+        report = generate(specs, out, workers=workers, resume=resume, overwrite=overwrite, policies=policies)
+    except OSError as err:  # a full disk while writing trajectories or metadata
+        raise ConfigError(
+            f"writing under {out} failed: {err}; free some space or pick another --out"
+        ) from None
     click.echo(f"\n{'dataset':<44} {'status':<8} {'episodes':>8} {'steps':>8} {'return':>8} {'frames':>8}")
     for s in report.datasets:
         click.echo(

@@ -101,6 +101,16 @@ def _env_for(spec: DatasetSpec):
 def render_shard(job: tuple[DatasetSpec, list[str], list[int], str]) -> tuple[str, int, float]:
     """Render the episodes of one shard and write it; return (path, frames, seconds)."""
     spec, files, episodes, path = job
+    try:
+        return _render_shard(spec, files, episodes, path)
+    except OSError as err:  # a full disk, a vanished folder: say which file, in one line
+        reason = err.strerror or err
+        raise ConfigError(f"cannot write {path}: {reason}; free some space or pick another --out") from None
+
+
+def _render_shard(
+    spec: DatasetSpec, files: list[str], episodes: list[int], path: str
+) -> tuple[str, int, float]:
     start = time.perf_counter()
     env = _env_for(spec)
     builder = ShardBuilder()

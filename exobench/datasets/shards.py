@@ -84,9 +84,13 @@ class ShardBuilder:
         """Write to ``path`` atomically: a temporary file, then a rename."""
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp")
-        with h5py.File(tmp, "w", track_order=True) as f:
-            self._write(f)
-        tmp.replace(path)
+        try:
+            with h5py.File(tmp, "w", track_order=True) as f:
+                self._write(f)
+            tmp.replace(path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)  # never leave half a shard behind
+            raise
         return path
 
     def _write(self, f: h5py.File) -> None:
