@@ -145,3 +145,35 @@ def show_cmd(dataset) -> None:
     click.echo(f"  command: {meta['command']}")
     if (path / "preview.png").is_file():
         click.echo(f"  preview: {path / 'preview.png'}")
+
+
+@click.command("release")
+@click.argument("datasets", nargs=-1, required=True, type=click.Path(exists=True, file_okay=False))
+@click.option("--version", "version", required=True, help="The release version: v0, v1, ...")
+@click.option("--out", default="releases", show_default=True, type=click.Path(file_okay=False))
+def release_cmd(datasets, version, out) -> None:
+    """Write an immutable release of each DATASET: shards, manifest.json, README.md card, LICENSES."""
+    from exobench.datasets.release import release
+
+    for dataset in datasets:
+        click.echo(f"released {release(dataset, version, out)}")
+
+
+@click.command("verify")
+@click.argument("releases", nargs=-1, required=True, type=click.Path(exists=True, file_okay=False))
+def verify_cmd(releases) -> None:
+    """Recompute every checksum of each RELEASE and check its schema; exit 1 on any problem."""
+    from exobench.datasets.release import verify
+
+    failed = False
+    for folder in releases:
+        problems = verify(folder)
+        if problems:
+            failed = True
+            click.echo(f"FAILED {folder}", err=True)
+            for p in problems:
+                click.echo(f"  {p}", err=True)
+        else:
+            click.echo(f"ok {folder}")
+    if failed:
+        raise SystemExit(1)

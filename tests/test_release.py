@@ -1,0 +1,110 @@
+"""Releases: manifest and card, verify catches every tampering, exit codes."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from exobench.benchmarks import load_benchmarks
+from exobench.datasets.generate import generate
+from exobench.datasets.plan import plan
+from exobench.datasets.release import release, verify
+from exobench.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def released(tmp_path_factory):
+    root = tmp_path_factory.mktemp("release")
+    specs = plan(
+        load_benchmarks(ROOT / "benchmarks.yaml"),
+        "smoke",
+        variants=["hard-video"],
+        qualities=["random"],
+        overrides={"episodes": 2, "size": 24, "action_repeat": 25, "episodes_per_shard": 1},
+    )
+    generate(specs, root / "data", workers=1, progress=False, command="test")
+    return root / "data" / specs[0].id, release(root / "data" / specs[0].id, "v0", root / "releases")
+
+
+def _copy(folder: Path, tmp_path: Path) -> Path:
+    target = tmp_path / folder.name
+    shutil.copytree(folder, target)
+    return target
+
+
+def test_release_is_complete_and_verifies(released):
+    _, folder = released
+    assert folder.name == "cartpole-swingup-hard-video-random-v0"
+    names = {p.name for p in folder.iterdir()}
+    assert {
+        "manifest.json",
+        "README.md",
+        "LICENSES",
+        "metadata.json",
+        "preview.png",
+        "episode.gif",
+        "shard_0000.h5",
+        "shard_0001.h5",
+    } <= names
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert manifest["id"] == "exobench/cartpole-swingup-hard-video-random-v0"
+    assert set(manifest["files"]) == names - {"manifest.json"}
+    assert manifest["dataset"]["command"] == "test" and manifest["dataset"]["versions"]["mujoco"]
+    assert "embedded-video" in (folder / "LICENSES").read_text()
+    assert "exobench verify" in (folder / "README.md").read_text()
+    assert verify(folder) == []
+
+
+def test_a_released_version_is_immutable(released):
+    dataset, folder = released
+    with pytest.raises(ConfigError, match="immutable"):
+        release(dataset, "v0", folder.parent)
+    with pytest.raises(ConfigError, match="looks like v0"):
+        release(dataset, "latest", folder.parent)
+
+
+@pytest.mark.parametrize("name", ["shard_0001.h5", "metadata.json", "README.md", "LICENSES", "episode.gif"])
+def test_one_flipped_byte_is_named(released, tmp_path, name):
+    folder = _copy(released[1], tmp_path)
+    data = bytearray((folder / name).read_bytes())
+    data[len(data) // 2] ^= 0x01
+    (folder / name).write_bytes(bytes(data))
+    problems = verify(folder)
+    assert problems == [f"{name}: SHA-256 does not match the manifest"]
+
+
+def test_manifest_tampering_missing_and_truncated_files(released, tmp_path):
+    folder = _copy(released[1], tmp_path / "a")
+    manifest = json.loads((folder / "manifest.json").read_text())
+    manifest["files"]["../../etc/passwd"] = {"sha256": "0", "size": 1}
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    assert any("points outside the release" in p for p in verify(folder))
+    folder = _copy(released[1], tmp_path / "b")
+    (folder / "shard_0000.h5").unlink()
+    assert "shard_0000.h5: missing" in verify(folder)
+    folder = _copy(released[1], tmp_path / "c")
+    data = (folder / "shard_0001.h5").read_bytes()
+    (folder / "shard_0001.h5").write_bytes(data[: len(data) // 2])
+    assert any(p.startswith("shard_0001.h5: size") for p in verify(folder))
+    folder = _copy(released[1], tmp_path / "d")
+    (folder / "manifest.json").write_text("{not json")
+    assert "not a readable manifest" in verify(folder)[0]
+
+
+def test_verify_exit_codes(released, tmp_path):
+    run = [sys.executable, "-m", "exobench.cli.main", "verify"]
+    ok = subprocess.run([*run, str(released[1])], capture_output=True, text=True)
+    assert ok.returncode == 0 and ok.stdout.startswith("ok ")
+    folder = _copy(released[1], tmp_path)
+    (folder / "LICENSES").write_text("changed")
+    bad = subprocess.run([*run, str(folder)], capture_output=True, text=True)
+    assert bad.returncode == 1 and "LICENSES:" in bad.stderr
+    missing = subprocess.run([*run, str(tmp_path / "nope")], capture_output=True, text=True)
+    assert missing.returncode == 2
