@@ -177,3 +177,24 @@ def verify_cmd(releases) -> None:
             click.echo(f"ok {folder}")
     if failed:
         raise SystemExit(1)
+
+
+@click.command("export")
+@click.argument("dataset", type=click.Path(exists=True, file_okay=False))
+@click.option("--format", "fmt", type=click.Choice(["minari", "vd4rl"]), required=True)
+@click.option(
+    "--out",
+    required=True,
+    type=click.Path(file_okay=False),
+    help="minari: the MINARI_DATASETS_PATH root; vd4rl: the folder of .hdf5 files.",
+)
+def export_cmd(dataset, fmt, out) -> None:
+    """Export DATASET for Minari (lossless images) or in V-D4RL's HDF5 layout."""
+    from exobench.datasets.export import export_minari, export_vd4rl
+
+    if fmt == "minari":
+        dataset_id = export_minari(dataset, out)
+        env = f"MINARI_DATASETS_PATH={out}"
+        click.echo(f"wrote Minari dataset {dataset_id}: {env} minari.load_dataset('{dataset_id}')")
+    else:
+        click.echo(f"wrote V-D4RL files into {export_vd4rl(dataset, out)}")

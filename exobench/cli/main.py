@@ -8,7 +8,7 @@ import click
 
 from exobench._version import __version__
 from exobench.cli.assets import assets_cmd
-from exobench.cli.datasets import generate_cmd, release_cmd, show_cmd, verify_cmd
+from exobench.cli.datasets import export_cmd, generate_cmd, release_cmd, show_cmd, verify_cmd
 from exobench.cli.listing import distractors_cmd, envs_cmd
 from exobench.cli.policies import train_policy_cmd
 from exobench.cli.render import demo_cmd, render_cmd
@@ -35,6 +35,7 @@ cli.add_command(generate_cmd)
 cli.add_command(show_cmd)
 cli.add_command(release_cmd)
 cli.add_command(verify_cmd)
+cli.add_command(export_cmd)
 
 
 def main(argv: list[str] | None = None) -> None:
