@@ -48,6 +48,7 @@ def test_minari_loads_it_losslessly(dataset, tmp_path, monkeypatch):
     ref = source.metadata["behaviour_policy"]["reference_returns"]
     score = minari.get_normalized_score(loaded, np.array([500.0]))[0]
     assert score == pytest.approx((500.0 - ref["random"]) / (ref["expert"] - ref["random"]))
+    assert source.get_normalized_score([500.0])[0] == pytest.approx(100 * score)
     env = loaded.recover_environment()
     obs, _ = env.reset(seed=0)
     assert obs["pixels"].shape == (24, 24, 3)

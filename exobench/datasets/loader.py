@@ -122,6 +122,14 @@ class Dataset:
             "episode": episode,
         }
 
+    def get_normalized_score(self, returns) -> np.ndarray:
+        """D4RL's ``100 * (R - R_random) / (R_expert - R_random)``, from the behaviour policy's card."""
+        ref = (self.metadata.get("behaviour_policy") or {}).get("reference_returns") or {}
+        low, high = ref.get("random"), ref.get("expert")
+        if low is None or high is None:
+            raise ConfigError(f"{self.path} records no reference returns (its behaviour card has none)")
+        return 100.0 * (np.asarray(returns, dtype=np.float64) - low) / (high - low)
+
     def pixels(self) -> np.memmap:
         """All frames, uncompressed and memory-mapped (written once into ``_cache/pixels.npy``)."""
         cache = self.path / "_cache" / "pixels.npy"
