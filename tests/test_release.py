@@ -108,3 +108,47 @@ def test_verify_exit_codes(released, tmp_path):
     assert bad.returncode == 1 and "LICENSES:" in bad.stderr
     missing = subprocess.run([*run, str(tmp_path / "nope")], capture_output=True, text=True)
     assert missing.returncode == 2
+
+
+def test_publish_to_a_mirror_and_download_back_byte_identical(released, tmp_path):
+    from exobench.datasets.hub import download, publish
+
+    _, folder = released
+    publish(folder, (tmp_path / "mirror").as_uri())
+    index = json.loads((tmp_path / "mirror" / "index.json").read_text())
+    assert list(index) == ["exobench/cartpole-swingup-hard-video-random-v0"]
+    got = download(
+        "exobench/cartpole-swingup-hard-video-random-v0", (tmp_path / "mirror").as_uri(), tmp_path / "cache"
+    )
+    for path in folder.iterdir():
+        assert (got / path.name).read_bytes() == path.read_bytes()
+    publish(folder, str(tmp_path / "mirror"))  # the same release again: a no-op, not an error
+    show = subprocess.run(
+        [sys.executable, "-m", "exobench.cli.main", "show", str(got)], capture_output=True, text=True
+    )
+    assert show.returncode == 0 and "cartpole-swingup-hard-video-random" in show.stdout
+
+
+def test_download_refuses_tampered_mirrors(released, tmp_path):
+    from exobench.datasets.hub import download, publish
+
+    _, folder = released
+    mirror = tmp_path / "mirror"
+    publish(folder, str(mirror))
+    shard = mirror / folder.name / "shard_0000.h5"
+    data = bytearray(shard.read_bytes())
+    data[100] ^= 0xFF
+    shard.write_bytes(bytes(data))
+    with pytest.raises(ConfigError, match=r"shard_0000\.h5 of .* fails its SHA-256 check"):
+        download(f"exobench/{folder.name}", str(mirror), tmp_path / "cache")
+    assert not (tmp_path / "cache" / folder.name).exists()  # nothing unverified is handed over
+    manifest_path = mirror / folder.name / "manifest.json"
+    manifest = json.loads(manifest_path.read_text())
+    manifest["files"]["../evil"] = {"sha256": "0", "size": 1}
+    manifest_path.write_text(json.dumps(manifest))
+    with pytest.raises(ConfigError, match="outside the release"):
+        download(f"exobench/{folder.name}", str(mirror), tmp_path / "cache2")
+    with pytest.raises(ConfigError, match="not a release id"):
+        download("exobench/../../etc", str(mirror), tmp_path / "cache3")
+    with pytest.raises(ConfigError, match="not found on the mirror"):
+        download("exobench/nothing-here-v0", str(mirror), tmp_path / "cache4")

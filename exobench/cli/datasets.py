@@ -113,10 +113,19 @@ def generate_cmd(
 
 
 @click.command("show")
-@click.argument("dataset", type=click.Path(exists=True, file_okay=False))
+@click.argument("dataset")
 def show_cmd(dataset) -> None:
-    """Print a dataset's metadata and statistics, and where its preview is."""
+    """Print a dataset's (or a cached release's) metadata and statistics, and where its preview is.
+
+    DATASET is a dataset or release folder, or a release id in the cache (exobench/...-v0).
+    """
     path = Path(dataset)
+    if not path.is_dir():
+        from exobench.datasets.hub import folder_name, release_cache
+
+        path = release_cache() / folder_name(dataset)
+        if not path.is_dir():
+            raise ConfigError(f"{dataset} is neither a folder nor a release in the cache ({release_cache()})")
     meta_path = path / "metadata.json"
     if not meta_path.is_file():
         raise click.ClickException(f"{path} has no metadata.json: not a (finished) exobench dataset")
@@ -198,3 +207,51 @@ def export_cmd(dataset, fmt, out) -> None:
         click.echo(f"wrote Minari dataset {dataset_id}: {env} minari.load_dataset('{dataset_id}')")
     else:
         click.echo(f"wrote V-D4RL files into {export_vd4rl(dataset, out)}")
+
+
+@click.command("publish")
+@click.argument("release", type=click.Path(exists=True, file_okay=False))
+@click.option("--to", "dest", required=True, help="A folder, file:// URL, or hf://org/name.")
+def publish_cmd(release, dest) -> None:
+    """Verify RELEASE and copy it to a mirror (with an index.json of release ids)."""
+    from exobench.datasets.hub import publish
+
+    click.echo(f"published {publish(release, dest)}")
+
+
+@click.command("download")
+@click.argument("release_id")
+@click.option(
+    "--from", "source", required=True, help="The mirror: a folder, file://, https://, or hf://org/name."
+)
+@click.option(
+    "--cache", type=click.Path(file_okay=False), default=None, help="[default: ~/.cache/exobench/releases]"
+)
+def download_cmd(release_id, source, cache) -> None:
+    """Fetch RELEASE_ID from a mirror into the cache; every file is checked before use."""
+    from exobench.datasets.hub import download
+
+    click.echo(f"ready: {download(release_id, source, cache)}")
+
+
+@click.command("list")
+@click.option("--config", type=click.Path(dir_okay=False), default=None)
+def list_cmd(config) -> None:
+    """The releases in the cache, and the datasets each suite of benchmarks.yaml declares."""
+    from exobench.benchmarks import load_benchmarks
+    from exobench.datasets.hub import cached_releases, release_cache
+
+    releases = cached_releases()
+    click.echo(f"releases in {release_cache()}: {len(releases)}")
+    for path in releases:
+        meta = json.loads((path / "manifest.json").read_text())
+        d = meta["dataset"]
+        click.echo(f"  {meta['id']:<58} {d['episodes']:>5} episodes {d['steps']:>8} steps")
+    benchmarks = load_benchmarks(config)
+    click.echo(f"\nsuites in {benchmarks.path}:")
+    for name, suite in benchmarks.suites.items():
+        count = len(suite.tasks) * len(suite.variants) * len(suite.qualities)
+        click.echo(
+            f"  {name:<11} {count:>3} datasets: {', '.join(suite.tasks)} x {', '.join(suite.variants)} x "
+            f"{', '.join(suite.qualities)}"
+        )

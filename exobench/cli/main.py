@@ -8,7 +8,16 @@ import click
 
 from exobench._version import __version__
 from exobench.cli.assets import assets_cmd
-from exobench.cli.datasets import export_cmd, generate_cmd, release_cmd, show_cmd, verify_cmd
+from exobench.cli.datasets import (
+    download_cmd,
+    export_cmd,
+    generate_cmd,
+    list_cmd,
+    publish_cmd,
+    release_cmd,
+    show_cmd,
+    verify_cmd,
+)
 from exobench.cli.listing import distractors_cmd, envs_cmd
 from exobench.cli.policies import train_policy_cmd
 from exobench.cli.render import demo_cmd, render_cmd
@@ -36,6 +45,9 @@ cli.add_command(show_cmd)
 cli.add_command(release_cmd)
 cli.add_command(verify_cmd)
 cli.add_command(export_cmd)
+cli.add_command(publish_cmd)
+cli.add_command(download_cmd)
+cli.add_command(list_cmd)
 
 
 def main(argv: list[str] | None = None) -> None:
