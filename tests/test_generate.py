@@ -114,6 +114,27 @@ def test_sampler_stacks_within_episodes(hard):
     np.testing.assert_array_equal(stacked[0:3], ep["pixels"][3].transpose(2, 0, 1))
 
 
+def test_torch_dataset_of_steps(hard):
+    import torch
+
+    out, _ = hard
+    ds = D.load(out / "cheetah-run-hard-video-random")
+    steps = D.torch_dataset(ds, frame_stack=3)
+    assert len(steps) == 80
+    loader = torch.utils.data.DataLoader(steps, batch_size=16, shuffle=True)
+    batch = next(iter(loader))
+    assert batch["obs"].shape == (16, 9, 24, 24) and batch["action"].shape == (16, 6)
+    last = steps[39]
+    ep = ds.episode(0)
+    assert bool(last["done"]) and torch.equal(
+        last["next_obs"][6:], torch.from_numpy(ep["pixels"][40].transpose(2, 0, 1))
+    )
+    first_of_next = steps[40]
+    assert torch.equal(
+        first_of_next["obs"][0:3], first_of_next["obs"][6:9]
+    )  # frames repeat at an episode start
+
+
 def _shard_bytes(folder: Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in sorted(folder.glob("shard_*.h5"))}
 

@@ -5,6 +5,6 @@
 >>> batch = ds.sampler(batch_size=256).sample()   # frame-stacked (x_t, a_t, x_{t+k}, k)
 """
 
-from exobench.datasets.loader import Dataset, Sampler, load
+from exobench.datasets.loader import Dataset, Sampler, load, torch_dataset
 
-__all__ = ["Dataset", "Sampler", "load"]
+__all__ = ["Dataset", "Sampler", "load", "torch_dataset"]

@@ -204,3 +204,37 @@ class Sampler:
 def load(path: str | Path) -> Dataset:
     """Open an exobench dataset folder."""
     return Dataset(path)
+
+
+def torch_dataset(dataset: Dataset, frame_stack: int = 3):
+    """A map-style ``torch.utils.data.Dataset`` of steps: frame-stacked obs, action, reward, next obs, done.
+
+    Items are gathered from the memory-mapped frames, so a ``DataLoader`` with
+    workers shares the page cache instead of copying the dataset.
+    """
+    import torch
+
+    class Steps(torch.utils.data.Dataset):
+        def __init__(self) -> None:
+            self.sampler = Sampler(dataset, 1, frame_stack, 1, 0)
+            self.rewards = dataset._gather("rewards")
+            self.done = dataset._gather("terminations") | dataset._gather("truncations")
+
+        def __len__(self) -> int:
+            return dataset.num_steps
+
+        def __getitem__(self, index: int) -> dict[str, torch.Tensor]:
+            if not 0 <= index < len(self):
+                raise IndexError(index)
+            episode = int(np.searchsorted(dataset.step_offsets, index, side="right") - 1)
+            t = index - int(dataset.step_offsets[episode])
+            start = np.array([dataset.obs_offsets[episode]])
+            return {
+                "obs": torch.from_numpy(self.sampler.stack(start + t, start)[0]),
+                "action": torch.from_numpy(self.sampler.actions[index].copy()),
+                "reward": torch.tensor(self.rewards[index]),
+                "next_obs": torch.from_numpy(self.sampler.stack(start + t + 1, start)[0]),
+                "done": torch.tensor(bool(self.done[index])),
+            }
+
+    return Steps()
