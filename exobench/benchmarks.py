@@ -26,6 +26,7 @@ SETTINGS = {
     "exo_mask": bool,
     "episodes_per_shard": int,
     "random_share": float,
+    "release": str,
 }
 SUITE_KEYS = {"summary", "tasks", "variants", "qualities", *SETTINGS}
 TOP_KEYS = {"version", "defaults", "suites", "presets"}

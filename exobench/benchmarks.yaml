@@ -10,6 +10,7 @@ defaults:
   source: embedded          # asset source of the images and videos (see `exobench assets list`)
   steps_per_quality: 100000 # as V-D4RL: 100k transitions per quality, twice that for medium-expert
   seed: 0
+  release: v0               # release ids: exobench/<task>-<variant>-<quality>-<release>
 
 suites:
   easy-exo:

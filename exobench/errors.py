@@ -36,5 +36,11 @@ class RenderBackendError(ExobenchError, RuntimeError):
     """No offscreen OpenGL backend could be used."""
 
 
+class VerificationError(ExobenchError):
+    """Data that fails its checksums or schema; the CLI exits 1 (2 is for bad arguments)."""
+
+    exit_code = 1
+
+
 class AssetError(ExobenchError, OSError):
     """An asset source that is missing, empty or unreadable."""

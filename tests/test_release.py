@@ -13,8 +13,8 @@ import pytest
 from exobench.benchmarks import load_benchmarks
 from exobench.datasets.generate import generate
 from exobench.datasets.plan import plan
-from exobench.datasets.release import release, verify
-from exobench.errors import ConfigError
+from exobench.datasets.release import release, sha256, verify
+from exobench.errors import ConfigError, VerificationError
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -55,7 +55,7 @@ def test_release_is_complete_and_verifies(released):
     } <= names
     manifest = json.loads((folder / "manifest.json").read_text())
     assert manifest["id"] == "exobench/cartpole-swingup-hard-video-random-v0"
-    assert set(manifest["files"]) == names - {"manifest.json"}
+    assert set(manifest["files"]) == names - {"manifest.json", "manifest.sha256"}
     assert manifest["dataset"]["command"] == "test" and manifest["dataset"]["versions"]["mujoco"]
     assert "embedded-video" in (folder / "LICENSES").read_text()
     assert "exobench verify" in (folder / "README.md").read_text()
@@ -70,14 +70,19 @@ def test_a_released_version_is_immutable(released):
         release(dataset, "latest", folder.parent)
 
 
-@pytest.mark.parametrize("name", ["shard_0001.h5", "metadata.json", "README.md", "LICENSES", "episode.gif"])
+@pytest.mark.parametrize(
+    "name", ["shard_0001.h5", "metadata.json", "README.md", "LICENSES", "episode.gif", "manifest.json"]
+)
 def test_one_flipped_byte_is_named(released, tmp_path, name):
     folder = _copy(released[1], tmp_path)
     data = bytearray((folder / name).read_bytes())
     data[len(data) // 2] ^= 0x01
     (folder / name).write_bytes(bytes(data))
     problems = verify(folder)
-    assert problems == [f"{name}: SHA-256 does not match the manifest"]
+    if name == "manifest.json":
+        assert problems == ["manifest.json: SHA-256 does not match manifest.sha256"]
+    else:
+        assert problems == [f"{name}: SHA-256 does not match the manifest"]
 
 
 def test_manifest_tampering_missing_and_truncated_files(released, tmp_path):
@@ -85,6 +90,7 @@ def test_manifest_tampering_missing_and_truncated_files(released, tmp_path):
     manifest = json.loads((folder / "manifest.json").read_text())
     manifest["files"]["../../etc/passwd"] = {"sha256": "0", "size": 1}
     (folder / "manifest.json").write_text(json.dumps(manifest))
+    (folder / "manifest.sha256").write_text(sha256(folder / "manifest.json"))  # a consistent forgery
     assert any("points outside the release" in p for p in verify(folder))
     folder = _copy(released[1], tmp_path / "b")
     (folder / "shard_0000.h5").unlink()
@@ -95,6 +101,7 @@ def test_manifest_tampering_missing_and_truncated_files(released, tmp_path):
     assert any(p.startswith("shard_0001.h5: size") for p in verify(folder))
     folder = _copy(released[1], tmp_path / "d")
     (folder / "manifest.json").write_text("{not json")
+    (folder / "manifest.sha256").write_text(sha256(folder / "manifest.json"))
     assert "not a readable manifest" in verify(folder)[0]
 
 
@@ -139,16 +146,40 @@ def test_download_refuses_tampered_mirrors(released, tmp_path):
     data = bytearray(shard.read_bytes())
     data[100] ^= 0xFF
     shard.write_bytes(bytes(data))
-    with pytest.raises(ConfigError, match=r"shard_0000\.h5 of .* fails its SHA-256 check"):
+    with pytest.raises(VerificationError, match=r"shard_0000\.h5 of .* fails its SHA-256 check"):
         download(f"exobench/{folder.name}", str(mirror), tmp_path / "cache")
     assert not (tmp_path / "cache" / folder.name).exists()  # nothing unverified is handed over
     manifest_path = mirror / folder.name / "manifest.json"
     manifest = json.loads(manifest_path.read_text())
     manifest["files"]["../evil"] = {"sha256": "0", "size": 1}
     manifest_path.write_text(json.dumps(manifest))
+    (mirror / folder.name / "manifest.sha256").write_text(sha256(manifest_path))
     with pytest.raises(ConfigError, match="outside the release"):
         download(f"exobench/{folder.name}", str(mirror), tmp_path / "cache2")
     with pytest.raises(ConfigError, match="not a release id"):
         download("exobench/../../etc", str(mirror), tmp_path / "cache3")
     with pytest.raises(ConfigError, match="not found on the mirror"):
         download("exobench/nothing-here-v0", str(mirror), tmp_path / "cache4")
+
+
+def test_download_of_bad_data_exits_1(released, tmp_path):
+    from exobench.datasets.hub import publish
+
+    _, folder = released
+    publish(folder, str(tmp_path / "mirror"))
+    (tmp_path / "mirror" / folder.name / "LICENSES").write_text("changed")
+    run = [
+        sys.executable,
+        "-m",
+        "exobench.cli.main",
+        "download",
+        f"exobench/{folder.name}",
+        "--from",
+        str(tmp_path / "mirror"),
+        "--cache",
+        str(tmp_path / "cache"),
+    ]
+    out = subprocess.run(run, capture_output=True, text=True)
+    assert out.returncode == 1 and "LICENSES of" in out.stderr
+    out = subprocess.run([*run[:4], "exobench/unknown-v0", *run[5:]], capture_output=True, text=True)
+    assert out.returncode == 2 and "not found on the mirror" in out.stderr

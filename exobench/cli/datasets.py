@@ -236,7 +236,8 @@ def download_cmd(release_id, source, cache) -> None:
 
 @click.command("list")
 @click.option("--config", type=click.Path(dir_okay=False), default=None)
-def list_cmd(config) -> None:
+@click.option("--ids", is_flag=True, help="Also print every release id each suite declares.")
+def list_cmd(config, ids) -> None:
     """The releases in the cache, and the datasets each suite of benchmarks.yaml declares."""
     from exobench.benchmarks import load_benchmarks
     from exobench.datasets.hub import cached_releases, release_cache
@@ -255,3 +256,9 @@ def list_cmd(config) -> None:
             f"  {name:<11} {count:>3} datasets: {', '.join(suite.tasks)} x {', '.join(suite.variants)} x "
             f"{', '.join(suite.qualities)}"
         )
+        if ids:
+            version = suite.settings.get("release", "v0")
+            for task in suite.tasks:
+                for quality in suite.qualities:
+                    for variant in suite.variants:
+                        click.echo(f"      exobench/{task}-{variant}-{quality}-{version}")

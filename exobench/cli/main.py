@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(err.exit_code)
     except ExobenchError as err:
         click.echo(f"error: {err}", err=True)
-        sys.exit(2)
+        sys.exit(getattr(err, "exit_code", 2))
     except KeyboardInterrupt:
         click.echo("interrupted", err=True)
         sys.exit(130)

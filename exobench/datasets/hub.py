@@ -20,7 +20,7 @@ from pathlib import Path
 
 from exobench.assets.cache import cache_root
 from exobench.datasets.release import _safe_name, sha256, verify
-from exobench.errors import ConfigError
+from exobench.errors import ConfigError, VerificationError
 
 
 def release_cache() -> Path:
@@ -48,7 +48,7 @@ def publish(release: str | Path, dest: str) -> str:
     release = Path(release)
     problems = verify(release)
     if problems:
-        raise ConfigError(f"{release} fails verification, not published: {problems[0]}")
+        raise VerificationError(f"{release} fails verification, not published: {problems[0]}")
     manifest = json.loads((release / "manifest.json").read_text())
     if dest.startswith("hf://"):
         from huggingface_hub import HfApi
@@ -108,6 +108,9 @@ def download(release_id: str, source: str, cache: str | Path | None = None) -> P
     work = cache / f".{name}.download"  # kept between tries: finished files are not fetched again
     work.mkdir(parents=True, exist_ok=True)
     _fetch(source, f"{name}/manifest.json", work / "manifest.json")
+    _fetch(source, f"{name}/manifest.sha256", work / "manifest.sha256")
+    if (work / "manifest.sha256").read_text().split()[:1] != [sha256(work / "manifest.json")]:
+        raise VerificationError(f"the manifest of {release_id} at {source} does not match manifest.sha256")
     try:
         manifest = json.loads((work / "manifest.json").read_text())
         files = manifest["files"]
@@ -125,10 +128,10 @@ def download(release_id: str, source: str, cache: str | Path | None = None) -> P
         _fetch(source, f"{name}/{file}", local)
         if sha256(local) != entry["sha256"]:
             local.unlink()
-            raise ConfigError(f"{file} of {release_id} from {source} fails its SHA-256 check: not used")
+            raise VerificationError(f"{file} of {release_id} from {source} fails its SHA-256 check: not used")
     problems = verify(work)
     if problems:
-        raise ConfigError(f"{release_id} from {source} fails verification: {problems[0]}")
+        raise VerificationError(f"{release_id} from {source} fails verification: {problems[0]}")
     shutil.rmtree(target, ignore_errors=True)
     work.replace(target)
     return target

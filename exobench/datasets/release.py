@@ -173,6 +173,8 @@ def release(dataset: str | Path, version: str, out: str | Path) -> Path:
         "behaviour_policy": meta.get("behaviour_policy"),
     }
     (tmp / "manifest.json").write_text(json.dumps(manifest, indent=2))
+    # The manifest's own checksum, as in a SHA256SUMS file: a changed byte in it is caught too.
+    (tmp / "manifest.sha256").write_text(f"{sha256(tmp / 'manifest.json')}  manifest.json\n")
     tmp.replace(target)
     return target
 
@@ -186,6 +188,13 @@ def verify(folder: str | Path) -> list[str]:
     """Every problem of a release: checksums, sizes, paths, schema, episode boundaries."""
     folder = Path(folder)
     problems: list[str] = []
+    sums = folder / "manifest.sha256"
+    if not sums.is_file():
+        problems.append("manifest.sha256: missing")
+    elif (folder / "manifest.json").is_file() and sums.read_text().split()[:1] != [
+        sha256(folder / "manifest.json")
+    ]:
+        return ["manifest.json: SHA-256 does not match manifest.sha256"]
     try:
         manifest = json.loads((folder / "manifest.json").read_text())
         files = manifest["files"]
@@ -204,7 +213,7 @@ def verify(folder: str | Path) -> list[str]:
             problems.append(f"{name}: size {path.stat().st_size} != {entry.get('size')} in the manifest")
         elif sha256(path) != entry.get("sha256"):
             problems.append(f"{name}: SHA-256 does not match the manifest")
-    listed = set(files) | {"manifest.json"}
+    listed = set(files) | {"manifest.json", "manifest.sha256"}
     for path in sorted(folder.iterdir()):
         if path.name not in listed:
             problems.append(f"{path.name}: not listed in the manifest")
