@@ -10,7 +10,7 @@ Users add a plugin in one of three ways:
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from importlib.metadata import entry_points
 from typing import Generic, TypeVar
 
@@ -78,6 +78,3 @@ class Registry(Generic[T]):
     def __contains__(self, name: str) -> bool:
         self._load_entry_points()
         return name in self._items
-
-
-Factory = Callable[..., T]

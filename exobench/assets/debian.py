@@ -12,7 +12,6 @@ from __future__ import annotations
 import fnmatch
 import json
 import re
-import shutil
 import subprocess
 import tempfile
 from collections.abc import Iterable
@@ -224,7 +223,3 @@ class DebianPhotos(ImageSource):
     def licence(self, item: str) -> tuple[str, str]:
         entry = self.index[item]
         return entry["licence"], f"Debian package {entry['package']} {entry['version']}: {entry['path']}"
-
-
-def remove_pool(cache: str | Path | None = None) -> None:
-    shutil.rmtree(Path(cache) if cache else asset_cache() / "debian", ignore_errors=True)

@@ -16,8 +16,6 @@ import numpy as np
 
 from exobench.errors import ConfigError
 
-FIELDS = ("qpos", "qvel", "act", "actions", "rewards", "discounts", "terminated", "truncated")
-
 
 class EpisodeBuffer:
     """Collects one episode's states, actions and rewards."""

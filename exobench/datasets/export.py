@@ -21,8 +21,6 @@ import numpy as np
 from exobench.datasets.loader import Dataset
 from exobench.errors import ConfigError
 
-FORMATS = ("minari", "vd4rl")
-
 
 def minari_id(dataset: Dataset, version: int = 0) -> str:
     return f"exobench/{dataset.metadata['dataset_id']}-v{version}"

@@ -18,13 +18,12 @@ import shlex
 import shutil
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from exobench.assets.cache import cache_root
 from exobench.collectors.behaviour import behaviour_episodes, load_card, policies_dir
 from exobench.collectors.trajectories import load_episode
 from exobench.datasets.shards import FORMAT_VERSION, ShardBuilder, shard_is_complete
@@ -51,7 +50,6 @@ class DatasetSpec:
     exo_mask: bool = False
     episodes_per_shard: int = EPISODES_PER_SHARD
     random_share: float = 0.0
-    extra: dict[str, Any] = field(default_factory=dict)
 
     @property
     def id(self) -> str:
@@ -354,7 +352,3 @@ def _summary(folder: Path) -> dict[str, Any]:
         "return_mean": meta["return"]["mean"],
         "path": str(folder),
     }
-
-
-def default_cache() -> Path:
-    return cache_root() / "datasets"

@@ -24,7 +24,6 @@ from exobench.datasets.shards import FORMAT_VERSION
 from exobench.errors import ConfigError
 
 MANIFEST_SCHEMA = 1
-VERSION_PATTERN = "v<N>"
 
 
 def sha256(path: Path) -> str:

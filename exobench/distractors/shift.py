@@ -128,10 +128,8 @@ class CameraShift(Modifier):
         self.offsets = self.fixed.copy()
         self.velocity = np.zeros(4)
         self.applied = self.offsets.copy()
-        self._renderer = None
 
     def attach(self, renderer) -> None:
-        self._renderer = renderer
         renderer.camera_hooks.append(self._move)
         self._upper = self.ctx is None or self.ctx.task.domain != "reacher"
 
