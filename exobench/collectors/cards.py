@@ -157,6 +157,7 @@ def card_markdown(card: dict[str, Any]) -> str:
         ),
         f"Evaluation: {card['evaluation']}.",
         "",
+        *([f"**Note.** {card['note']}", ""] if card.get("note") else []),
         "| quality | checkpoint step | return mean | return std |",
         "| --- | ---: | ---: | ---: |",
     ]
