@@ -58,3 +58,24 @@ def clean_cheetah():
     renderer = CleanRenderer("cheetah-run", SIZE)
     yield renderer
     renderer.close()
+
+
+def tiny_dataset(folder, variant: str, quality: str, **overrides):
+    """Generate one small smoke-suite dataset (24x24, 40-step episodes) into ``folder``; return its path."""
+    from pathlib import Path
+
+    from exobench.benchmarks import load_benchmarks
+    from exobench.datasets.generate import generate
+    from exobench.datasets.plan import plan
+
+    root = Path(__file__).resolve().parents[1]
+    settings = {"episodes": 2, "size": 24, "action_repeat": 25, **overrides}
+    specs = plan(
+        load_benchmarks(root / "benchmarks.yaml"),
+        "smoke",
+        variants=[variant],
+        qualities=[quality],
+        overrides=settings,
+    )
+    generate(specs, folder, workers=1, progress=False, command="test")
+    return Path(folder) / specs[0].id

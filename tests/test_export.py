@@ -7,28 +7,17 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from conftest import tiny_dataset
 
 import exobench.datasets as D
-from exobench.benchmarks import load_benchmarks
 from exobench.datasets.export import export_minari, export_vd4rl
-from exobench.datasets.generate import generate
-from exobench.datasets.plan import plan
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
-    root = tmp_path_factory.mktemp("export")
-    specs = plan(
-        load_benchmarks(ROOT / "benchmarks.yaml"),
-        "smoke",
-        variants=["medium-corner"],
-        qualities=["expert"],
-        overrides={"episodes": 3, "size": 24, "action_repeat": 25},
-    )
-    generate(specs, root, workers=1, progress=False)
-    return root / specs[0].id
+    return tiny_dataset(tmp_path_factory.mktemp("export"), "medium-corner", "expert", episodes=3)
 
 
 def test_minari_loads_it_losslessly(dataset, tmp_path, monkeypatch):

@@ -9,10 +9,8 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import tiny_dataset
 
-from exobench.benchmarks import load_benchmarks
-from exobench.datasets.generate import generate
-from exobench.datasets.plan import plan
 from exobench.datasets.release import release, sha256, verify
 from exobench.errors import ConfigError, VerificationError
 
@@ -22,15 +20,8 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.fixture(scope="module")
 def released(tmp_path_factory):
     root = tmp_path_factory.mktemp("release")
-    specs = plan(
-        load_benchmarks(ROOT / "benchmarks.yaml"),
-        "smoke",
-        variants=["hard-video"],
-        qualities=["random"],
-        overrides={"episodes": 2, "size": 24, "action_repeat": 25, "episodes_per_shard": 1},
-    )
-    generate(specs, root / "data", workers=1, progress=False, command="test")
-    return root / "data" / specs[0].id, release(root / "data" / specs[0].id, "v0", root / "releases")
+    dataset = tiny_dataset(root / "data", "hard-video", "random", episodes_per_shard=1)
+    return dataset, release(dataset, "v0", root / "releases")
 
 
 def _copy(folder: Path, tmp_path: Path) -> Path:

@@ -31,8 +31,14 @@ CIFAR_LICENCE = "CIFAR-10 terms (from the 80 Million Tiny Images; research use)"
 CIFAR_ORIGIN = "Krizhevsky (2009), https://www.cs.toronto.edu/~kriz/cifar.html"
 
 
-def _find(root: Path, names: tuple[str, ...], subdir: str) -> Path:
-    """``root`` itself or ``root/subdir``, whichever holds any of ``names``."""
+def _dataset_root(root: str | Path, files: dict[str, tuple[str, ...]], subdir: str, what: str) -> Path:
+    """``root`` itself or ``root/subdir``, whichever holds any of the dataset's files."""
+    root = Path(root).expanduser()
+    names = tuple(f for group in files.values() for f in group)
+    if not root.exists():
+        raise AssetError(
+            f"{what} folder {root} does not exist (expected {subdir}/ with {', '.join(names[:3])}, ...)"
+        )
     for base in (root, root / subdir):
         if any((base / n).is_file() for n in names):
             return base
@@ -50,11 +56,7 @@ class STL10(ImageSource):
     flip = False
 
     def __init__(self, root: str | Path):
-        root = Path(root).expanduser()
-        if not root.exists():
-            raise AssetError(f"STL-10 folder {root} does not exist (expected stl10_binary/*_X.bin)")
-        all_files = tuple(f for files in STL10_FILES.values() for f in files)
-        self.root = _find(root, all_files, "stl10_binary")
+        self.root = _dataset_root(root, STL10_FILES, "stl10_binary", "STL-10")
         self._maps: dict[str, np.memmap] = {}
 
     def _map(self, filename: str) -> np.memmap:
@@ -134,11 +136,7 @@ class CIFAR10(ImageSource):
     flip = False
 
     def __init__(self, root: str | Path):
-        root = Path(root).expanduser()
-        if not root.exists():
-            raise AssetError(f"CIFAR-10 folder {root} does not exist (expected data_batch_1..5, test_batch)")
-        all_files = tuple(f for files in CIFAR_FILES.values() for f in files)
-        self.root = _find(root, all_files, "cifar-10-batches-py")
+        self.root = _dataset_root(root, CIFAR_FILES, "cifar-10-batches-py", "CIFAR-10")
         self._batch = lru_cache(maxsize=2)(self._read_batch)
 
     def _read_batch(self, name: str) -> np.ndarray:
