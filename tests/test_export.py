@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import h5py
 import numpy as np
 import pytest
@@ -11,8 +9,6 @@ from conftest import tiny_dataset
 
 import exobench.datasets as D
 from exobench.datasets.export import export_minari, export_vd4rl
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")

@@ -14,8 +14,6 @@ from conftest import tiny_dataset
 from exobench.datasets.release import release, sha256, verify
 from exobench.errors import ConfigError, VerificationError
 
-ROOT = Path(__file__).resolve().parents[1]
-
 
 @pytest.fixture(scope="module")
 def released(tmp_path_factory):
