@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import time
 
 import numpy as np
@@ -41,3 +42,12 @@ def bare_loop(task: str, size: int, profile: str, frames: int, action_repeat: in
     fps = frames / (time.perf_counter() - start)
     renderer.close()
     return fps
+
+
+def base_parser(doc: str | None) -> argparse.ArgumentParser:
+    """The options every benchmark takes: task, size, profile."""
+    parser = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--task", default="cheetah-run")
+    parser.add_argument("--size", type=int, default=84)
+    parser.add_argument("--profile", default="fast", choices=["fast", "standard"])
+    return parser

@@ -14,14 +14,13 @@ Goal (issue 2): ratio >= 0.8 for every kind except the grid, which renders nine 
 
 from __future__ import annotations
 
-import argparse
 import json
 import statistics
 import sys
 import time
 
 import numpy as np
-from _common import bare_loop
+from _common import bare_loop, base_parser
 
 import exobench
 from exobench.envs.suites import VARIANTS
@@ -45,12 +44,7 @@ def exobench_loop(task: str, kind: str, size: int, profile: str, frames: int) ->
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--task", default="cheetah-run")
-    parser.add_argument("--size", type=int, default=84)
-    parser.add_argument("--profile", default="fast", choices=["fast", "standard"])
+    parser = base_parser(__doc__)
     parser.add_argument("--frames", type=int, default=400, help="frames per measurement")
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds; the median is shown")
     parser.add_argument("--json", help="also write the results to this JSON file")

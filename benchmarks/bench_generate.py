@@ -12,12 +12,11 @@ Goals (issue 4 and 8): generate >= 0.8 of the bare loop per worker; 2 workers >=
 
 from __future__ import annotations
 
-import argparse
 import sys
 import tempfile
 from pathlib import Path
 
-from _common import bare_loop
+from _common import bare_loop, base_parser
 
 from exobench.benchmarks import load_benchmarks
 from exobench.collectors.behaviour import behaviour_episodes
@@ -28,12 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--task", default="cheetah-run")
-    parser.add_argument("--size", type=int, default=84)
-    parser.add_argument("--profile", default="fast", choices=["fast", "standard"])
+    parser = base_parser(__doc__)
     parser.add_argument("--episodes", type=int, default=8)
     parser.add_argument("--variants", default="easy-clean,hard-video")
     args = parser.parse_args(argv)
@@ -60,23 +54,10 @@ def main(argv: list[str] | None = None) -> int:
                 qualities=["random"],
                 overrides=overrides,
             )
-        for spec in specs:  # collect the behaviour before any clock starts
-            behaviour_episodes(
-                spec.task,
-                "random",
-                spec.episodes,
-                spec.seed,
-                Path(tmp) / "w1" / "_trajectories",
-                progress=False,
-            )
-            behaviour_episodes(
-                spec.task,
-                "random",
-                spec.episodes,
-                spec.seed,
-                Path(tmp) / "w2" / "_trajectories",
-                progress=False,
-            )
+        for spec in specs:  # collect the behaviour before any clock starts, for both runs
+            for run in ("w1", "w2"):
+                cache = Path(tmp) / run / "_trajectories"
+                behaviour_episodes(spec.task, "random", spec.episodes, spec.seed, cache, progress=False)
         frames = sum(spec.episodes * 501 for spec in specs)
         results["bare"] = bare_loop(args.task, args.size, args.profile, min(frames, 2000))
         for workers in (1, 2):

@@ -20,6 +20,7 @@ from exobench.datasets.plan import plan
 from exobench.errors import ConfigError, UnknownNameError
 
 ROOT = Path(__file__).resolve().parents[1]
+CLI = [sys.executable, "-m", "exobench.cli.main"]
 FAST = {"episodes": 2, "size": 24, "action_repeat": 25, "episodes_per_shard": 1}  # 40-step episodes
 
 
@@ -149,9 +150,7 @@ def test_worker_count_does_not_change_the_bytes(benchmarks, tmp_path):
 
 def test_killed_generate_resumes_to_the_same_bytes(tmp_path):
     args = [
-        sys.executable,
-        "-m",
-        "exobench.cli.main",
+        *CLI,
         "generate",
         "--suite",
         "smoke",
@@ -278,9 +277,7 @@ def test_a_full_disk_is_a_clear_error_and_damages_nothing(benchmarks, tmp_path):
         )
         out = subprocess.run(
             [
-                sys.executable,
-                "-m",
-                "exobench.cli.main",
+                *CLI,
                 "generate",
                 "--suite",
                 "smoke",
