@@ -18,6 +18,7 @@ from exobench.cli.datasets import (
     show_cmd,
     verify_cmd,
 )
+from exobench.cli.evaluate import evaluate_cmd, learners_cmd
 from exobench.cli.listing import distractors_cmd, envs_cmd
 from exobench.cli.policies import train_policy_cmd
 from exobench.cli.render import demo_cmd, render_cmd
@@ -48,6 +49,8 @@ cli.add_command(export_cmd)
 cli.add_command(publish_cmd)
 cli.add_command(download_cmd)
 cli.add_command(list_cmd)
+cli.add_command(evaluate_cmd)
+cli.add_command(learners_cmd)
 
 
 def main(argv: list[str] | None = None) -> None:

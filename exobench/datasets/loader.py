@@ -123,8 +123,18 @@ class Dataset:
         }
 
     def get_normalized_score(self, returns) -> np.ndarray:
-        """D4RL's ``100 * (R - R_random) / (R_expert - R_random)``, from the behaviour policy's card."""
+        """D4RL's ``100 * (R - R_random) / (R_expert - R_random)``, from the behaviour policy's card.
+
+        Datasets collected without a policy (quality ``random``) use the card of the
+        policies exobench ships for the task.
+        """
         ref = (self.metadata.get("behaviour_policy") or {}).get("reference_returns") or {}
+        if not ref and self.metadata.get("task"):
+            from exobench.collectors.behaviour import load_card, shipped_policies_dir
+
+            shipped = shipped_policies_dir(self.metadata["task"])
+            if shipped is not None:
+                ref = load_card(shipped).get("reference_returns") or {}
         low, high = ref.get("random"), ref.get("expert")
         if low is None or high is None:
             raise ConfigError(f"{self.path} records no reference returns (its behaviour card has none)")
@@ -154,8 +164,15 @@ class Dataset:
         tmp.replace(cache)
         return np.load(cache, mmap_mode="r")
 
-    def sampler(self, batch_size: int = 256, frame_stack: int = 3, max_k: int = 15, seed: int = 0) -> Sampler:
-        return Sampler(self, batch_size, frame_stack, max_k, seed)
+    def sampler(
+        self,
+        batch_size: int = 256,
+        frame_stack: int = 3,
+        max_k: int = 15,
+        seed: int = 0,
+        sequence: bool = False,
+    ) -> Sampler:
+        return Sampler(self, batch_size, frame_stack, max_k, seed, sequence)
 
 
 class Sampler:
@@ -164,15 +181,30 @@ class Sampler:
     ``x`` is ``(B, 3 * frame_stack, H, W)`` uint8 (frames t-2, t-1, t, repeated at the
     episode start); ``k`` is uniform in 1..max_k, cut so that t+k stays in the episode
     (ACRO's multi-step inverse model). Everything is gathered from the memory map.
+    Each batch also holds ``reward`` and ``discount`` of step t, ``state`` and
+    ``next_state`` (the state vectors of t and t+k), and with ``sequence=True``
+    ``action_seq`` ``(B, max_k, A)``: a_t..a_{t+k-1}, zero after k.
     """
 
-    def __init__(self, dataset: Dataset, batch_size: int, frame_stack: int, max_k: int, seed: int):
+    def __init__(
+        self,
+        dataset: Dataset,
+        batch_size: int,
+        frame_stack: int,
+        max_k: int,
+        seed: int,
+        sequence: bool = False,
+    ):
         if batch_size < 1 or frame_stack < 1 or max_k < 1:
             raise ConfigError("batch_size, frame_stack and max_k must be positive")
         self.dataset, self.batch_size, self.frame_stack, self.max_k = dataset, batch_size, frame_stack, max_k
+        self.sequence = sequence
         self.rng = np.random.default_rng(seed)
         self.frames = dataset.pixels()
         self.actions = dataset._gather("actions")
+        self.rewards = dataset._gather("rewards")
+        self.discounts = dataset._gather("discounts")
+        self.states = dataset._gather("observations/state")
 
     def stack(self, obs_rows: np.ndarray, episode_start: np.ndarray) -> np.ndarray:
         offsets = np.arange(-(self.frame_stack - 1), 1)
@@ -189,12 +221,22 @@ class Sampler:
         room = d.lengths[episode] - t  # observation t+room is the episode's last
         k = np.minimum(self.rng.integers(1, self.max_k + 1, size=self.batch_size), room)
         start = d.obs_offsets[episode]
-        return {
+        batch = {
             "obs": self.stack(start + t, start),
             "action": self.actions[steps],
             "next_obs": self.stack(start + t + k, start),
             "k": k,
+            "reward": self.rewards[steps],
+            "discount": self.discounts[steps],
+            "state": self.states[start + t],
+            "next_state": self.states[start + t + k],
         }
+        if self.sequence:
+            offsets = np.arange(self.max_k)
+            inside = offsets[None, :] < k[:, None]
+            rows = np.where(inside, steps[:, None] + offsets[None, :], steps[:, None])
+            batch["action_seq"] = self.actions[rows] * inside[..., None]
+        return batch
 
     def __iter__(self):
         while True:

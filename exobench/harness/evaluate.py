@@ -1,0 +1,102 @@
+"""``exobench evaluate``: the (method x dataset x seed) grid, each run resumable, and the report."""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+from typing import Any
+
+from exobench.errors import ConfigError
+from exobench.harness.learners import learner_names, learners
+from exobench.harness.protocols import Protocol
+from exobench.harness.report import write_report
+from exobench.harness.runner import RunKey, run_one
+
+
+def resolve_methods(method: str) -> list[str]:
+    """``all``, one name, or a comma-separated list; each must be registered or importable."""
+    names = learner_names() if method == "all" else [m.strip() for m in method.split(",") if m.strip()]
+    if not names:
+        raise ConfigError("--method is empty; name a learner (see `exobench learners`) or `all`")
+    for name in names:
+        learners.get(name)  # UnknownNameError lists the choices
+    return names
+
+
+def resolve_dataset(name: str, root: Path) -> Path:
+    """A dataset folder, a dataset id under ``root``, or a downloaded release id."""
+    from exobench.datasets.hub import folder_name, release_cache
+
+    for path in (Path(name), root / name, release_cache() / folder_name(name)):
+        if path.is_dir() and (path / "metadata.json").is_file():
+            return path
+    raise ConfigError(
+        f"dataset {name!r} not found: it is not a dataset folder, not under {root}, and not a downloaded "
+        f"release; make it with `exobench generate ... --out {root}` or fetch it with `exobench download`"
+    )
+
+
+def suite_datasets(suite: str, root: Path) -> list[Path]:
+    """Every finished dataset of ``suite`` under ``root``."""
+    found = []
+    for meta in sorted(root.glob("*/metadata.json")):
+        try:
+            if json.loads(meta.read_text()).get("suite") == suite:
+                found.append(meta.parent)
+        except (OSError, json.JSONDecodeError):
+            continue
+    if not found:
+        raise ConfigError(
+            f"no datasets of suite {suite!r} under {root}; make them with "
+            f"`exobench generate --suite {suite} --out {root}` (or pass --root)"
+        )
+    return found
+
+
+def evaluate(
+    methods: list[str],
+    datasets: list[Path],
+    seeds: list[int],
+    protocol: Protocol,
+    out: Path,
+    device: str = "auto",
+    progress: bool = True,
+    overwrite: bool = False,
+    echo=print,
+) -> dict[str, Any]:
+    """Run every (method, dataset, seed) not yet done, then write the CSV, leaderboard and plots."""
+    from exobench.harness.training import resolve_device
+
+    device = resolve_device(device)
+    out.mkdir(parents=True, exist_ok=True)
+    log = logging.getLogger("exobench.evaluate")
+    if not any(
+        getattr(h, "baseFilename", None) == str((out / "evaluate.log").resolve()) for h in log.handlers
+    ):
+        handler = logging.FileHandler(out / "evaluate.log")
+        handler.setFormatter(logging.Formatter("%(asctime)s %(message)s"))
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+    keys = [RunKey(m, str(d), s) for d in datasets for m in methods for s in seeds]
+    echo(
+        f"{len(keys)} run(s): {len(methods)} method(s) x {len(datasets)} dataset(s) x {len(seeds)} seed(s), "
+        f"protocol {protocol.name}, device {device} -> {out}"
+    )
+    for i, key in enumerate(keys, 1):
+        log.info("start %s %s seed %d", key.method, key.dataset, key.seed)
+        result = run_one(key, protocol, out, device, progress, overwrite)
+        ev = result.get("evaluation") or {}
+        score = ev.get("normalized_mean")
+        endo = result["probes"]["endogenous"]["state"]["ridge_r2"]
+        line = (
+            f"[{i}/{len(keys)}] {key.method} on {result['dataset']['id']} seed {key.seed}: "
+            + (f"return {ev['mean']:.1f}" if ev else "no offline RL")
+            + (f", normalised {score:.1f}" if score is not None else "")
+            + f", state R² {endo:.3f}"
+        )
+        echo(line)
+        log.info(line)
+    paths = write_report(out)
+    log.info("report: %s", {k: str(v) for k, v in paths.items()})
+    return paths
