@@ -29,7 +29,18 @@ SETTINGS = {
     "release": str,
 }
 SUITE_KEYS = {"summary", "tasks", "variants", "qualities", *SETTINGS}
-TOP_KEYS = {"version", "defaults", "suites", "presets"}
+TOP_KEYS = {"version", "defaults", "suites", "presets", "gridworlds"}
+GRIDWORLD_KEYS = {
+    "summary",
+    "tasks",
+    "sizes",
+    "samples",
+    "episode_length",
+    "cell_px",
+    "seed",
+    "methods",
+    "seeds",
+}
 
 
 @dataclass(frozen=True)
@@ -45,10 +56,27 @@ class SuiteConfig:
 
 
 @dataclass(frozen=True)
+class GridworldSuite:
+    """One entry of ``gridworlds:``: the paper's push/pull probe table, for some learners."""
+
+    name: str
+    tasks: tuple[str, ...]
+    sizes: tuple[int, ...]
+    methods: tuple[str, ...]
+    samples: int = 500_000
+    episode_length: int = 100
+    cell_px: int = 4
+    seed: int = 0
+    seeds: int = 1
+    summary: str = ""
+
+
+@dataclass(frozen=True)
 class Benchmarks:
     suites: dict[str, SuiteConfig]
     presets: dict[str, dict[str, Any]]
     path: Path
+    gridworlds: dict[str, GridworldSuite] = field(default_factory=dict)
 
 
 def default_path() -> Path:
@@ -117,4 +145,38 @@ def load_benchmarks(path: str | Path | None = None) -> Benchmarks:
     presets = {}
     for name, body in (raw.get("presets") or {}).items():
         presets[name] = _check_settings(f"{path}: preset {name!r}", dict(body or {}))
-    return Benchmarks(suites, presets, path)
+    gridworlds = {
+        name: _gridworld_suite(f"{path}: gridworld suite {name!r}", name, body)
+        for name, body in (raw.get("gridworlds") or {}).items()
+    }
+    return Benchmarks(suites, presets, path, gridworlds)
+
+
+def _gridworld_suite(where: str, name: str, body: Any) -> GridworldSuite:
+    """Check one ``gridworlds:`` entry (tasks and sizes against the environments; methods are names)."""
+    from exobench.gridworld.envs import check_size, check_task
+
+    if not isinstance(body, dict):
+        raise ConfigError(f"{where} must be a mapping")
+    unknown = set(body) - GRIDWORLD_KEYS
+    if unknown:
+        raise ConfigError(
+            f"{where}: unknown keys {sorted(unknown)}; valid: {', '.join(sorted(GRIDWORLD_KEYS))}"
+        )
+    missing = [k for k in ("tasks", "sizes", "methods") if not body.get(k)]
+    if missing:
+        raise ConfigError(f"{where} needs {', '.join(missing)}")
+    for key in ("samples", "episode_length", "cell_px", "seed", "seeds"):
+        if key in body and (not isinstance(body[key], int) or isinstance(body[key], bool) or body[key] < 0):
+            raise ConfigError(f"{where}: {key} must be a non-negative integer, got {body[key]!r}")
+    try:
+        for task in body["tasks"]:
+            check_task(task)
+        for size in body["sizes"]:
+            check_size(size)
+    except ConfigError as err:
+        raise ConfigError(f"{where}: {err}") from None
+    if not all(isinstance(m, str) for m in body["methods"]):
+        raise ConfigError(f"{where}: methods must be learner names")
+    fields = {k: v for k, v in body.items() if k not in ("tasks", "sizes", "methods")}
+    return GridworldSuite(name, tuple(body["tasks"]), tuple(body["sizes"]), tuple(body["methods"]), **fields)

@@ -41,3 +41,18 @@ presets:
   small:
     episodes: 20
   paper: {}   # the sizes above: 200 episodes per quality (400 for medium-expert), 84x84
+
+# The ACRO paper's manipulation gridworld probes (appendix): `exobench gridworld --suite NAME`.
+gridworlds:
+  acro-manipulation:
+    summary: "push/pull gridworlds with an exogenous walker beside the grid; random policy; probe accuracy of agent, block, exogenous cell"
+    tasks: [push, pull]
+    sizes: [4, 8]
+    samples: 500000
+    methods: [acro, inverse-1step, bc, autoencoder, random]
+  smoke:
+    summary: "one small gridworld, for a first run and CI"
+    tasks: [push]
+    sizes: [4]
+    samples: 20000
+    methods: [acro, random]

@@ -99,3 +99,73 @@ def learners_cmd() -> None:
         cls = learners.get(name)
         flags = [] if cls.pretrains else ["no pre-training"]
         click.echo(f"{name:14s} {learner_summary(name)}" + (f"  [{', '.join(flags)}]" if flags else ""))
+
+
+@click.command("gridworld")
+@click.option(
+    "--suite", default=None, help="A `gridworlds:` entry of benchmarks.yaml (e.g. acro-manipulation)."
+)
+@click.option("--task", "tasks", default=None, help="push, pull or push,pull.")
+@click.option("--size", "sizes", default=None, help="Grid sizes, 4..8, comma-separated.")
+@click.option("--method", default=None, help="Learners, comma-separated, or `all`.")
+@click.option("--samples", type=click.IntRange(200), default=None, help="Dataset size [default 500000].")
+@click.option("--steps", type=click.IntRange(0), default=None, help="Pre-training steps [protocol: 3000].")
+@click.option("--seeds", default=None, type=click.IntRange(1, 100), help="Seeds 0..N-1 [default 1].")
+@click.option("--device", default="auto", show_default=True)
+@click.option("--root", default="datasets", show_default=True, type=click.Path(file_okay=False))
+@click.option("--out", default="results/gridworld", show_default=True, type=click.Path(file_okay=False))
+@click.option("--config", type=click.Path(dir_okay=False), default=None, help="Another benchmarks.yaml.")
+@click.option("--quiet", is_flag=True, help="No progress bars.")
+def gridworld_cmd(
+    suite, tasks, sizes, method, samples, steps, seeds, device, root, out, config, quiet
+) -> None:
+    """The paper's manipulation-gridworld probes: are agent and block kept, and the noise dropped?
+
+    Generates the random-policy datasets that are missing (500,000 samples by default, as in the
+    paper), pre-trains each learner, and probes agent, block and exogenous position from the
+    frozen representation on held-out episodes. Writes OUT/gridworld.md (the table), .json, .png.
+
+    \b
+    exobench gridworld --task push --size 4 --method acro
+    exobench gridworld --suite acro-manipulation
+    """
+    from exobench.benchmarks import load_benchmarks
+    from exobench.gridworld.table import run_table
+    from exobench.harness.evaluate import resolve_methods
+    from exobench.harness.protocols import get_protocol
+
+    entry = None
+    if suite:
+        bench = load_benchmarks(config)
+        if suite not in bench.gridworlds:
+            from exobench.errors import UnknownNameError
+
+            raise UnknownNameError("gridworld suite", suite, bench.gridworlds)
+        entry = bench.gridworlds[suite]
+    elif not (tasks and sizes and method):
+        raise ConfigError("pass --suite NAME, or all of --task, --size and --method")
+    task_list = tasks.split(",") if tasks else list(entry.tasks)
+    try:
+        size_list = [int(s) for s in sizes.split(",")] if sizes else list(entry.sizes)
+    except ValueError:
+        raise ConfigError(f"--size must be integers from 4 to 8, comma-separated; got {sizes!r}") from None
+    methods = resolve_methods(method or ",".join(entry.methods))
+    n_samples = samples or (entry.samples if entry else 500_000)
+    n_seeds = seeds or (entry.seeds if entry else 1)
+    protocol = get_protocol("gridworld").with_overrides(pretrain_steps=steps)
+    paths = run_table(
+        task_list,
+        size_list,
+        methods,
+        n_samples,
+        list(range(n_seeds)),
+        Path(root),
+        Path(out),
+        protocol,
+        device,
+        not quiet,
+        entry.seed if entry else 0,
+        echo=click.echo,
+    )
+    click.echo(paths["markdown"].read_text())
+    click.echo("written: " + ", ".join(str(p) for p in paths.values()))

@@ -18,7 +18,7 @@ from exobench.cli.datasets import (
     show_cmd,
     verify_cmd,
 )
-from exobench.cli.evaluate import evaluate_cmd, learners_cmd
+from exobench.cli.evaluate import evaluate_cmd, gridworld_cmd, learners_cmd
 from exobench.cli.listing import distractors_cmd, envs_cmd
 from exobench.cli.policies import train_policy_cmd
 from exobench.cli.render import demo_cmd, render_cmd
@@ -51,6 +51,7 @@ cli.add_command(download_cmd)
 cli.add_command(list_cmd)
 cli.add_command(evaluate_cmd)
 cli.add_command(learners_cmd)
+cli.add_command(gridworld_cmd)
 
 
 def main(argv: list[str] | None = None) -> None:

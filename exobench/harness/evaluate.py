@@ -28,7 +28,10 @@ def resolve_dataset(name: str, root: Path) -> Path:
     """A dataset folder, a dataset id under ``root``, or a downloaded release id."""
     from exobench.datasets.hub import folder_name, release_cache
 
-    for path in (Path(name), root / name, release_cache() / folder_name(name)):
+    candidates = [Path(name), root / name]
+    if name.startswith("exobench/"):
+        candidates.append(release_cache() / folder_name(name))
+    for path in candidates:
         if path.is_dir() and (path / "metadata.json").is_file():
             return path
     raise ConfigError(

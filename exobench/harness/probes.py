@@ -25,6 +25,7 @@ EXO_LABELS = {
     "cell": "exogenous object's cell",
 }
 MAX_ROWS = 20_000
+CLASSIFY_ROWS = 8_000
 
 
 def _standardise(train: np.ndarray, test: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -137,6 +138,47 @@ def exogenous_probe(
                 hidden_layer_sizes=(256,), max_iter=200, early_stopping=True, random_state=seed
             )
             out["mlp_accuracy"] = float(np.mean(net.fit(x_tr, y_tr).predict(x_te) == y_te))
+    return out
+
+
+def classification_probe(
+    features: np.ndarray, labels: np.ndarray, episode: np.ndarray, seed: int = 0, mlp: bool = True
+) -> dict[str, Any]:
+    """Accuracy of phi -> a per-step categorical label (positions), fitted and scored on different episodes.
+
+    ``linear``: logistic regression; ``mlp``: one hidden layer of 256; ``accuracy``: the
+    MLP's (the linear one's when ``mlp=False``); ``chance``: the majority label's share
+    of the test rows, ``uniform_chance``: 1 / classes.
+    """
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.neural_network import MLPClassifier
+
+    rng = np.random.default_rng(seed)
+    test = episode_split(episode)
+    x_tr, y_tr = _subsample(rng, features[~test], labels[~test], limit=CLASSIFY_ROWS)
+    x_te, y_te = _subsample(rng, features[test], labels[test], limit=CLASSIFY_ROWS // 2)
+    x_tr, x_te = _standardise(x_tr, x_te)
+    _, counts = np.unique(y_te, return_counts=True)
+    out: dict[str, Any] = {
+        "classes": len(np.unique(labels)),
+        "chance": float(counts.max() / counts.sum()),
+        "uniform_chance": 1.0 / len(np.unique(labels)),
+        "test_rows": len(y_te),
+    }
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        if len(np.unique(y_tr)) < 2:
+            out["linear"] = out["accuracy"] = float(np.mean(y_te == y_tr[0]))
+            return out
+        clf = LogisticRegression(max_iter=300, random_state=seed).fit(x_tr, y_tr)
+        out["linear"] = float(np.mean(clf.predict(x_te) == y_te))
+        out["accuracy"] = out["linear"]
+        if mlp:
+            net = MLPClassifier(
+                hidden_layer_sizes=(256,), max_iter=200, early_stopping=True, random_state=seed
+            )
+            out["mlp"] = float(np.mean(net.fit(x_tr, y_tr).predict(x_te) == y_te))
+            out["accuracy"] = out["mlp"]
     return out
 
 

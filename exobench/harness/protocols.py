@@ -3,7 +3,8 @@
 ``paper`` follows the paper (100k pre-training steps at batch 256 with the paper's
 encoder, 10 evaluation episodes) and is meant for GPUs. ``quick`` finishes one method
 on one dataset in about half an hour on a 2-core CPU: a narrower, more strided encoder
-(16 channels, strides 2-2-1-1, 128 features), a few thousand steps; its numbers are
+(16 channels, strides 2-2-1-1, 128 features), 2,000 pre-training steps at batch 64 and
+20,000 TD3+BC steps (a 2-core CPU does about 2-4 pre-training and 60-120 TD3+BC steps/s); its numbers are
 for checking a pipeline and comparing methods coarsely, not for quoting as the paper's.
 ``test`` is a few steps of everything, for CI.
 """
@@ -33,6 +34,7 @@ class Protocol:
     probe_mlp: bool = True
     frame_stack: int = 3
     max_k: int = 15
+    aug_pad: int = 4  # random-shift padding during pre-training (0: off)
     checkpoint_every: int = 500
     notes: str = ""
     extra: dict = field(default_factory=dict)
@@ -65,14 +67,28 @@ PROTOCOLS = {
     ),
     "quick": Protocol(
         "quick",
-        pretrain_steps=3000,
+        pretrain_steps=2000,
         batch_size=64,
         encoder=QUICK_ENCODER,
         td3bc_steps=20_000,
-        end_to_end_steps=3000,
+        end_to_end_steps=2000,
         end_to_end_batch=64,
         eval_episodes=5,
-        notes="CPU budget: small encoder (16 ch, strides 2-2-1-1, 128-d); not the paper's numbers",
+        notes="CPU budget: small encoder (16 ch, strides 2-2-1-1, 128-d), 2k pre-training and 20k TD3+BC "
+        "steps; not the paper's numbers",
+    ),
+    "gridworld": Protocol(
+        "gridworld",
+        pretrain_steps=2000,
+        batch_size=128,
+        encoder=EncoderConfig(channels=16, strides=(2, 2), feature_dim=64),
+        td3bc_steps=0,
+        eval_episodes=1,
+        frame_stack=1,
+        aug_pad=0,
+        checkpoint_every=500,
+        notes="the manipulation gridworlds: Markov frames (no stack), no shift (a shift moves whole cells), "
+        "a two-layer encoder (16 ch, strides 2-2, 64-d), probes only (rewards are zero)",
     ),
     "test": Protocol(
         "test",

@@ -67,6 +67,7 @@ def learner_spec(dataset: Dataset, protocol: Protocol) -> LearnerSpec:
         discrete=discrete,
         encoder=protocol.encoder,
         max_k=protocol.max_k,
+        aug_pad=protocol.aug_pad,
     )
 
 
@@ -341,14 +342,20 @@ def run_probes(
     episode = episode_of_rows(dataset)
     state = dataset._gather("observations/state").astype(np.float64)
     physics = np.concatenate([dataset._gather("physics/qpos"), dataset._gather("physics/qvel")], axis=1)
-    out: dict[str, Any] = {
-        "endogenous": {
-            "state": probes.endogenous_probe(features, state, episode, seed, protocol.probe_mlp),
-            "physics": probes.endogenous_probe(features, physics, episode, seed, protocol.probe_mlp),
-        },
-        "exogenous": {},
-        "invariance": None,
-    }
+    out: dict[str, Any] = {"endogenous": {}, "exogenous": {}, "invariance": None}
+    if "gridworld" in dataset.metadata:  # positions are the probes that matter; the rest would repeat them
+        from exobench.gridworld.labels import position_labels
+
+        out["endogenous"]["state"] = probes.endogenous_probe(features, state, episode, seed, mlp=False)
+        out["positions"] = {
+            name: probes.classification_probe(features, labels, episode, seed, protocol.probe_mlp)
+            for name, labels in position_labels(dataset).items()
+        }
+        return out
+    out["endogenous"]["state"] = probes.endogenous_probe(features, state, episode, seed, protocol.probe_mlp)
+    out["endogenous"]["physics"] = probes.endogenous_probe(
+        features, physics, episode, seed, protocol.probe_mlp
+    )
     for name, labels in probes.exogenous_labels(dataset).items():
         scored = probes.exogenous_probe(features, labels, episode, seed, protocol.probe_mlp)
         if scored is not None:

@@ -102,7 +102,7 @@ class TD3BC:
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.critic_opt.step()
-        out = {"critic_loss": float(critic_loss), "q": float(q1.mean())}
+        out = {"critic_loss": critic_loss.item(), "q": q1.mean().item()}
         self.updates += 1
         if self.updates % c.policy_delay == 0:
             s_actor = s.detach()
@@ -114,7 +114,7 @@ class TD3BC:
             self.actor_opt.zero_grad(set_to_none=True)
             actor_loss.backward()
             self.actor_opt.step()
-            out.update(actor_loss=float(actor_loss), bc_loss=float(bc))
+            out.update(actor_loss=actor_loss.item(), bc_loss=bc.item())
             with torch.no_grad():
                 pairs = [(self.actor, self.actor_target), (self.critic, self.critic_target)]
                 if self.encoder is not None:

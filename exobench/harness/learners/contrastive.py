@@ -75,8 +75,7 @@ class DRIML(Learner):
 
     def loss(self, batch):
         obs, nxt = self.augment(batch["obs"]), self.augment(batch["next_obs"])
-        x = obs.float() / 255.0 - 0.5
-        fmap = self.encoder.convs(x)  # (B, C, h, w)
+        fmap = self.encoder.conv_map(obs)  # (B, C, h, w)
         b, _, h, w = fmap.shape
         action = batch["action"][:, :, None, None].expand(-1, -1, h, w)
         local = self.local(torch.cat([fmap, action], 1)).flatten(2)  # (B, d, hw)
