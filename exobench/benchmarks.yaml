@@ -49,7 +49,7 @@ gridworlds:
     tasks: [push, pull]
     sizes: [4, 8]
     samples: 500000
-    methods: [acro, inverse-1step, bc, autoencoder, random]
+    methods: [acro, inverse-1step, bc, autoencoder, ac-state, random]
   smoke:
     summary: "one small gridworld, for a first run and CI"
     tasks: [push]

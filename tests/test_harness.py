@@ -212,3 +212,17 @@ def test_resolve_device():
     if not torch.cuda.is_available():
         with pytest.raises(Exception, match="not available"):
             resolve_device("cuda")
+
+
+def test_exogenous_probe_sees_the_corner_only_where_it_is_drawn(corner, corner_ds, tmp_path):
+    """The same trajectories rendered clean and with corner images; labels: each episode's corner image."""
+    clean = load(tiny_dataset(tmp_path, "easy-clean", "expert", episodes=4))
+    assert np.array_equal(clean._gather("physics/qpos"), corner_ds._gather("physics/qpos"))
+    labels = P.exogenous_labels(corner_ds)["asset_id"]
+    episode = np.searchsorted(corner_ds.obs_offsets, np.arange(len(labels)), side="right") - 1
+    torch.manual_seed(0)
+    random = make_learner("random", learner_spec(corner_ds, TEST))
+    drawn = P.exogenous_probe(embed_dataset(random, corner_ds)[0], labels, episode)
+    absent = P.exogenous_probe(embed_dataset(random, clean)[0], labels, episode)
+    assert drawn["accuracy"] > 0.9
+    assert absent["accuracy"] <= absent["chance"] + 0.25 < drawn["accuracy"]

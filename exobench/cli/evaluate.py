@@ -39,6 +39,17 @@ from exobench.errors import ConfigError
 @click.option("--eval-episodes", type=click.IntRange(1), default=None, help="Override the protocol's.")
 @click.option("--batch-size", type=click.IntRange(2), default=None, help="Pre-training batch size.")
 @click.option("--overwrite", is_flag=True, help="Redo runs that already have a result.json.")
+@click.option(
+    "--backend",
+    type=click.Choice(["local", "ray"]),
+    default="local",
+    show_default=True,
+    help="local: runs one after another here; ray: one Ray task per run (pip install 'exobench[ray]').",
+)
+@click.option("--address", default=None, help="A running Ray cluster (host:6379, ray://..., auto).")
+@click.option(
+    "--workers", type=click.IntRange(0), default=None, help="Ray tasks at once [the cluster's CPUs]."
+)
 @click.option("--quiet", is_flag=True, help="No progress bars.")
 def evaluate_cmd(
     method,
@@ -54,6 +65,9 @@ def evaluate_cmd(
     eval_episodes,
     batch_size,
     overwrite,
+    backend,
+    address,
+    workers,
     quiet,
 ) -> None:
     """Pre-train a representation on each dataset, freeze it, score it by TD3+BC and by probes.
@@ -66,6 +80,7 @@ def evaluate_cmd(
     exobench evaluate --method acro --dataset datasets/cheetah-run-hard-video-expert
     exobench evaluate --method acro,bc,random --suite smoke --root demo/datasets --seeds 2
     exobench evaluate --method all --suite hard-exo --protocol paper --device cuda
+    exobench evaluate --method all --suite hard-exo --backend ray --address auto
     """
     from exobench.harness.evaluate import evaluate, resolve_dataset, resolve_methods, suite_datasets
     from exobench.harness.protocols import get_protocol
@@ -83,8 +98,21 @@ def evaluate_cmd(
         eval_episodes=eval_episodes,
         batch_size=batch_size,
     )
+    if address and backend != "ray":
+        raise ConfigError("--address needs --backend ray")
     report = evaluate(
-        names, paths, list(range(seeds)), chosen, Path(out), device, not quiet, overwrite, echo=click.echo
+        names,
+        paths,
+        list(range(seeds)),
+        chosen,
+        Path(out),
+        device,
+        not quiet,
+        overwrite,
+        echo=click.echo,
+        backend=backend,
+        address=address,
+        workers=workers or None,
     )
     click.echo((Path(out) / "leaderboard.md").read_text())
     click.echo("written: " + ", ".join(str(p) for p in report.values()))

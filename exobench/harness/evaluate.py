@@ -7,11 +7,12 @@ import logging
 from pathlib import Path
 from typing import Any
 
+from exobench.datasets.loader import Dataset
 from exobench.errors import ConfigError
 from exobench.harness.learners import learner_names, learners
 from exobench.harness.protocols import Protocol
 from exobench.harness.report import write_report
-from exobench.harness.runner import RunKey, run_one
+from exobench.harness.runner import RunKey, check_dataset, run_one
 
 
 def resolve_methods(method: str) -> list[str]:
@@ -57,6 +58,24 @@ def suite_datasets(suite: str, root: Path) -> list[Path]:
     return found
 
 
+def _run_job(job: tuple) -> dict[str, Any]:
+    """One run as a pure job (a Ray task or a local call): (key, protocol, out, device, overwrite)."""
+    key, protocol, out, device, overwrite = job
+    return run_one(key, protocol, Path(out), device, progress=False, overwrite=overwrite)
+
+
+def _line(i: int, n: int, result: dict[str, Any]) -> str:
+    ev = result.get("evaluation") or {}
+    score = ev.get("normalized_mean")
+    endo = result["probes"]["endogenous"]["state"]["ridge_r2"]
+    return (
+        f"[{i}/{n}] {result['method']} on {result['dataset']['id']} seed {result['seed']}: "
+        + (f"return {ev['mean']:.1f}" if ev else "no offline RL")
+        + (f", normalised {score:.1f}" if score is not None else "")
+        + f", state R² {endo:.3f}"
+    )
+
+
 def evaluate(
     methods: list[str],
     datasets: list[Path],
@@ -67,11 +86,21 @@ def evaluate(
     progress: bool = True,
     overwrite: bool = False,
     echo=print,
+    backend: str = "local",
+    address: str | None = None,
+    workers: int | None = None,
 ) -> dict[str, Any]:
-    """Run every (method, dataset, seed) not yet done, then write the CSV, leaderboard and plots."""
+    """Run every (method, dataset, seed) not yet done, then write the CSV, leaderboard and plots.
+
+    ``backend="local"`` runs them one after another in this process (each uses every core);
+    ``"ray"`` runs them as Ray tasks (one CPU each, GPUs shared when the cluster has them),
+    on a private local cluster or the one at ``address``. Either way each run resumes from
+    its own checkpoints and the report is the same.
+    """
     from exobench.harness.training import resolve_device
 
-    device = resolve_device(device)
+    if backend == "local":
+        device = resolve_device(device)
     out.mkdir(parents=True, exist_ok=True)
     log = logging.getLogger("exobench.evaluate")
     if not any(
@@ -81,25 +110,30 @@ def evaluate(
         handler.setFormatter(logging.Formatter("%(asctime)s %(message)s"))
         log.addHandler(handler)
         log.setLevel(logging.INFO)
-    keys = [RunKey(m, str(d), s) for d in datasets for m in methods for s in seeds]
+        log.propagate = False
+    keys = [RunKey(m, str(Path(d).resolve()), s) for d in datasets for m in methods for s in seeds]
     echo(
         f"{len(keys)} run(s): {len(methods)} method(s) x {len(datasets)} dataset(s) x {len(seeds)} seed(s), "
-        f"protocol {protocol.name}, device {device} -> {out}"
+        f"protocol {protocol.name}, device {device}, backend {backend} -> {out}"
     )
-    for i, key in enumerate(keys, 1):
-        log.info("start %s %s seed %d", key.method, key.dataset, key.seed)
-        result = run_one(key, protocol, out, device, progress, overwrite)
-        ev = result.get("evaluation") or {}
-        score = ev.get("normalized_mean")
-        endo = result["probes"]["endogenous"]["state"]["ridge_r2"]
-        line = (
-            f"[{i}/{len(keys)}] {key.method} on {result['dataset']['id']} seed {key.seed}: "
-            + (f"return {ev['mean']:.1f}" if ev else "no offline RL")
-            + (f", normalised {score:.1f}" if score is not None else "")
-            + f", state R² {endo:.3f}"
-        )
-        echo(line)
-        log.info(line)
+    for key in keys:
+        check_dataset(Dataset(key.dataset), key.method)  # bad input fails before any run starts
+    if backend == "local":
+        for i, key in enumerate(keys, 1):
+            log.info("start %s %s seed %d", key.method, key.dataset, key.seed)
+            line = _line(i, len(keys), run_one(key, protocol, out, device, progress, overwrite))
+            echo(line)
+            log.info(line)
+    else:
+        from exobench.datasets.backends import make_backend
+
+        jobs = [(key, protocol, str(out.resolve()), device, overwrite) for key in keys]
+        with make_backend(backend, workers, address) as runner:
+            log.info("backend %s", runner.describe())
+            for i, result in enumerate(runner.map_unordered(_run_job, jobs), 1):
+                line = _line(i, len(keys), result)
+                echo(line)
+                log.info(line)
     paths = write_report(out)
     log.info("report: %s", {k: str(v) for k, v in paths.items()})
     return paths

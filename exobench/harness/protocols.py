@@ -85,10 +85,12 @@ PROTOCOLS = {
         td3bc_steps=0,
         eval_episodes=1,
         frame_stack=1,
+        max_k=4,
         aug_pad=0,
         checkpoint_every=500,
         notes="the manipulation gridworlds: Markov frames (no stack), no shift (a shift moves whole cells), "
-        "a two-layer encoder (16 ch, strides 2-2, 64-d), probes only (rewards are zero)",
+        "a two-layer encoder (16 ch, strides 2-2, 64-d), k in 1..4 (with 1..15 ACRO stays at the "
+        "uniform-action plateau, loss ln 4, for 2,000+ steps on a 4x4 torus), probes only (rewards are zero)",
     ),
     "test": Protocol(
         "test",

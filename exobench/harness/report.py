@@ -201,7 +201,8 @@ def plot(results: list[dict[str, Any]], out: Path) -> list[Path]:
     axes[1].set_yscale("log")
     for ax in axes:
         ax.set_xlabel("step")
-        ax.legend(fontsize=6, ncol=2)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=6, ncol=2)
     fig.tight_layout()
     written.append(out / "curves.png")
     fig.savefig(written[-1], dpi=120)

@@ -135,8 +135,10 @@ class ACROSequence(Learner):
 class VectorQuantizer(nn.Module):
     """VQ-VAE bottleneck (van den Oord et al. 2017) over ``groups`` slices of the feature.
 
-    Codebook updated by exponential moving averages (decay 0.99); straight-through
-    gradients; commitment weight 0.25.
+    Codebook updated by exponential moving averages (decay 0.99), initialised from the
+    first training batch's encodings, and codes unused for a while restarted at random
+    encodings of the current batch (without both, every input falls on one code and the
+    representation is constant); straight-through gradients; commitment weight 0.25.
     """
 
     def __init__(self, dim: int, groups: int = 8, codes: int = 64, decay: float = 0.99):
@@ -144,13 +146,28 @@ class VectorQuantizer(nn.Module):
         if dim % groups:
             raise ValueError(f"feature_dim {dim} must be divisible by {groups} groups")
         self.groups, self.codes, self.decay, self.sub = groups, codes, decay, dim // groups
-        self.register_buffer("codebook", torch.randn(groups, codes, self.sub) * 0.1)
+        self.register_buffer("codebook", torch.zeros(groups, codes, self.sub))
         self.register_buffer("ema_count", torch.ones(groups, codes))
-        self.register_buffer("ema_sum", self.codebook.clone())
+        self.register_buffer("ema_sum", torch.zeros(groups, codes, self.sub))
+        self.register_buffer("initialised", torch.tensor(False))
+
+    @torch.no_grad()
+    def _restart(self, zg: torch.Tensor, mask: torch.Tensor) -> None:
+        """Put the codes in ``mask`` (G, C) at random encodings of the batch ``zg`` (B, G, S)."""
+        for g in range(self.groups):
+            dead = torch.nonzero(mask[g]).flatten()
+            if len(dead):
+                pick = torch.randint(0, zg.shape[0], (len(dead),), device=zg.device)
+                self.codebook[g, dead] = zg[pick, g]
+                self.ema_sum[g, dead] = zg[pick, g]
+                self.ema_count[g, dead] = 1.0
 
     def forward(self, z: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         b = z.shape[0]
         zg = z.view(b, self.groups, self.sub)  # (B, G, S)
+        if self.training and not bool(self.initialised):
+            self._restart(zg.detach(), torch.ones(self.groups, self.codes, dtype=torch.bool, device=z.device))
+            self.initialised.fill_(True)
         dist = (zg[:, :, None, :] - self.codebook[None]).pow(2).sum(-1)  # (B, G, C)
         index = dist.argmin(-1)  # (B, G)
         quantized = torch.gather(
@@ -160,12 +177,12 @@ class VectorQuantizer(nn.Module):
             with torch.no_grad():
                 onehot = F.one_hot(index, self.codes).float()  # (B, G, C)
                 self.ema_count.mul_(self.decay).add_(onehot.sum(0), alpha=1 - self.decay)
-                self.ema_sum.mul_(self.decay).add_(
-                    torch.einsum("bgc,bgs->gcs", onehot, zg), alpha=1 - self.decay
-                )
+                update = torch.einsum("bgc,bgs->gcs", onehot, zg.detach())
+                self.ema_sum.mul_(self.decay).add_(update, alpha=1 - self.decay)
                 n = self.ema_count.sum(-1, keepdim=True)
                 count = (self.ema_count + 1e-5) / (n + self.codes * 1e-5) * n
                 self.codebook.copy_(self.ema_sum / count[..., None])
+                self._restart(zg.detach(), self.ema_count < 1e-3)
         commitment = F.mse_loss(zg, quantized.detach())
         out = zg + (quantized - zg).detach()
         return out.reshape(b, -1), commitment, index
