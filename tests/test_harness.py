@@ -226,3 +226,12 @@ def test_exogenous_probe_sees_the_corner_only_where_it_is_drawn(corner, corner_d
     absent = P.exogenous_probe(embed_dataset(random, clean)[0], labels, episode)
     assert drawn["accuracy"] > 0.9
     assert absent["accuracy"] <= absent["chance"] + 0.25 < drawn["accuracy"]
+
+
+def test_a_run_folder_from_another_protocol_is_refused(corner, tmp_path):
+    key = RunKey("state", str(corner), 0)
+    run_one(key, TEST, tmp_path, progress=False)
+    other = TEST.with_overrides(td3bc_steps=TEST.td3bc_steps + 1)
+    with pytest.raises(Exception, match="--overwrite"):
+        run_one(key, other, tmp_path, progress=False)
+    assert run_one(key, other, tmp_path, progress=False, overwrite=True)["protocol"]["td3bc_steps"] == 21

@@ -38,6 +38,12 @@ from exobench.errors import ConfigError
 @click.option("--td3bc-steps", type=click.IntRange(0), default=None, help="Override the protocol's.")
 @click.option("--eval-episodes", type=click.IntRange(1), default=None, help="Override the protocol's.")
 @click.option("--batch-size", type=click.IntRange(2), default=None, help="Pre-training batch size.")
+@click.option(
+    "--augmented-copies",
+    type=click.IntRange(0),
+    default=None,
+    help="Also embed N random-shifted copies of every frame for TD3+BC (augmentation-aware).",
+)
 @click.option("--overwrite", is_flag=True, help="Redo runs that already have a result.json.")
 @click.option(
     "--backend",
@@ -64,6 +70,7 @@ def evaluate_cmd(
     td3bc_steps,
     eval_episodes,
     batch_size,
+    augmented_copies,
     overwrite,
     backend,
     address,
@@ -97,6 +104,7 @@ def evaluate_cmd(
         td3bc_steps=td3bc_steps,
         eval_episodes=eval_episodes,
         batch_size=batch_size,
+        augmented_copies=augmented_copies,
     )
     if address and backend != "ray":
         raise ConfigError("--address needs --backend ray")

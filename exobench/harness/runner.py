@@ -174,9 +174,27 @@ def run_one(
     dataset_id = dataset.metadata["dataset_id"]
     folder = key.folder(Path(out), dataset_id)
     result_path = folder / "result.json"
-    if result_path.is_file() and not overwrite:
+    config_path = folder / "config.json"
+    config_now = {
+        "method": key.method,
+        "dataset": dataset_id,
+        "seed": key.seed,
+        "protocol": protocol.to_dict(),
+    }
+    if overwrite and folder.is_dir():
+        for stale in ("result.json", "pretrain.pt", "td3bc.pt", "config.json"):
+            (folder / stale).unlink(missing_ok=True)
+    if config_path.is_file():
+        before = json.loads(config_path.read_text())
+        if before != json.loads(json.dumps(config_now)):
+            raise ConfigError(
+                f"{folder} holds a run of {key.method} with protocol {before['protocol']['name']!r}"
+                " and other settings; pick another --out, or pass --overwrite to redo it"
+            )
+    if result_path.is_file():
         return json.loads(result_path.read_text())
     folder.mkdir(parents=True, exist_ok=True)
+    config_path.write_text(json.dumps(config_now, indent=2))
     log = _logger(folder)
     check_dataset(dataset, key.method)
     log.info(
@@ -208,7 +226,10 @@ def run_one(
             checkpoint_every=protocol.checkpoint_every,
             progress=progress,
         )
-        log.info("pre-trained %d steps, final loss %.4f", protocol.pretrain_steps, pretrain_curve[-1]["loss"])
+        if pretrain_curve:
+            log.info(
+                "pre-trained %d steps, final loss %.4f", protocol.pretrain_steps, pretrain_curve[-1]["loss"]
+            )
     timings["pretrain_s"] = time.perf_counter() - t0
     learner.eval()
 
