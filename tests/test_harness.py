@@ -235,3 +235,13 @@ def test_a_run_folder_from_another_protocol_is_refused(corner, tmp_path):
     with pytest.raises(Exception, match="--overwrite"):
         run_one(key, other, tmp_path, progress=False)
     assert run_one(key, other, tmp_path, progress=False, overwrite=True)["protocol"]["td3bc_steps"] == 21
+
+
+def test_embedding_some_rows_equals_those_rows_of_the_full_embedding(corner_ds):
+    torch.manual_seed(0)
+    random = make_learner("random", learner_spec(corner_ds, TEST))
+    rows = np.array([0, 5, 41, 42, 163])
+    full = embed_dataset(random, corner_ds)[0]
+    np.testing.assert_allclose(
+        embed_dataset(random, corner_ds, rows=rows, batch_size=2)[0], full[rows], atol=1e-5
+    )

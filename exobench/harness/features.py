@@ -20,32 +20,36 @@ def embed_dataset(
     augmented_copies: int = 0,
     seed: int = 0,
     progress: bool = False,
+    rows: np.ndarray | None = None,
 ) -> np.ndarray:
     """Features of every observation, ``(1 + augmented_copies, N_obs, d)`` float32.
 
     Row ``i`` is phi of the frame stack ending at observation ``i``. With
     ``augmented_copies`` the same frames are also embedded after random shifts
-    (augmentation-aware training samples one of the versions per transition).
+    (augmentation-aware training samples one of the versions per transition). With
+    ``rows``, only those observations are embedded (output row j is observation ``rows[j]``).
     """
     from tqdm.auto import tqdm
 
     learner.eval().to(device)
     n = dataset.num_observations
+    wanted = np.arange(n) if rows is None else np.asarray(rows, np.int64)
     needs_pixels = learner.uses_pixels
     sampler = Sampler(dataset, 1, frame_stack, 1, seed) if needs_pixels else None
     states = dataset._gather("observations/state")
     episode = np.searchsorted(dataset.obs_offsets, np.arange(n), side="right") - 1
     start = dataset.obs_offsets[episode]
     generator = torch.Generator(device=device).manual_seed(seed)
-    out = np.zeros((1 + augmented_copies, n, learner.feature_dim), np.float32)
-    for i in tqdm(range(0, n, batch_size), desc=f"embed {learner.name}", unit="batch", disable=not progress):
-        rows = np.arange(i, min(i + batch_size, n))
-        state = torch.from_numpy(states[rows]).to(device)
-        obs = torch.from_numpy(sampler.stack(rows, start[rows])).to(device) if sampler else None
-        out[0, rows] = learner.represent(obs, state).cpu().numpy()
+    out = np.zeros((1 + augmented_copies, len(wanted), learner.feature_dim), np.float32)
+    chunks = range(0, len(wanted), batch_size)
+    for i in tqdm(chunks, desc=f"embed {learner.name}", unit="batch", disable=not progress):
+        part = wanted[i : i + batch_size]
+        state = torch.from_numpy(states[part]).to(device)
+        obs = torch.from_numpy(sampler.stack(part, start[part])).to(device) if sampler else None
+        out[0, i : i + len(part)] = learner.represent(obs, state).cpu().numpy()
         for v in range(augmented_copies):
             shifted = random_shift(obs, learner.spec.aug_pad, generator) if obs is not None else None
-            out[1 + v, rows] = learner.represent(shifted, state).cpu().numpy()
+            out[1 + v, i : i + len(part)] = learner.represent(shifted, state).cpu().numpy()
     return out
 
 

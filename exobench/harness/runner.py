@@ -29,6 +29,7 @@ from exobench.harness.rollout import rerender_features, run_episodes
 from exobench.harness.td3bc import TD3BC, FeatureBatches, TD3BCConfig
 from exobench.harness.training import pretrain, resolve_device, to_torch
 
+PROBE_ROWS = 40_000  # observations embedded for the probes when there is no offline RL
 NEED_KEYS = {
     "obs": "observations/pixels",
     "next_obs": "observations/pixels",
@@ -264,6 +265,12 @@ def run_one(
     timings["end_to_end_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
+    # Offline RL needs every row; the probes alone need a sample (they fit on at most 20k rows).
+    rows = None
+    if not rl_possible and dataset.num_observations > PROBE_ROWS:
+        rows = np.sort(
+            np.random.default_rng(key.seed).choice(dataset.num_observations, PROBE_ROWS, replace=False)
+        )
     features = embed_dataset(
         learner,
         dataset,
@@ -272,6 +279,7 @@ def run_one(
         augmented_copies=protocol.augmented_copies,
         seed=key.seed,
         progress=progress,
+        rows=rows,
     )
     timings["embed_s"] = time.perf_counter() - t0
 
@@ -315,7 +323,7 @@ def run_one(
     timings["evaluate_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-    probe_results = run_probes(learner, dataset, features[0], protocol, key.seed, device)
+    probe_results = run_probes(learner, dataset, features[0], protocol, key.seed, device, rows)
     timings["probes_s"] = time.perf_counter() - t0
     log.info("probes %s", json.dumps(probe_results)[:500])
 
@@ -357,19 +365,29 @@ def run_one(
 
 
 def run_probes(
-    learner: Learner, dataset: Dataset, features: np.ndarray, protocol: Protocol, seed: int, device: str
+    learner: Learner,
+    dataset: Dataset,
+    features: np.ndarray,
+    protocol: Protocol,
+    seed: int,
+    device: str,
+    rows: np.ndarray | None = None,
 ) -> dict[str, Any]:
-    """Endogenous R², exogenous accuracy against chance, and (with an environment) invariance."""
-    episode = episode_of_rows(dataset)
-    state = dataset._gather("observations/state").astype(np.float64)
-    physics = np.concatenate([dataset._gather("physics/qpos"), dataset._gather("physics/qvel")], axis=1)
+    """Endogenous R², exogenous accuracy against chance, and (with an environment) invariance.
+
+    ``features[j]`` is observation ``rows[j]`` (every observation when ``rows`` is None).
+    """
+    pick = slice(None) if rows is None else rows
+    episode = episode_of_rows(dataset)[pick]
+    state = dataset._gather("observations/state").astype(np.float64)[pick]
+    physics = np.concatenate([dataset._gather("physics/qpos"), dataset._gather("physics/qvel")], axis=1)[pick]
     out: dict[str, Any] = {"endogenous": {}, "exogenous": {}, "invariance": None}
     if "gridworld" in dataset.metadata:  # positions are the probes that matter; the rest would repeat them
         from exobench.gridworld.labels import position_labels
 
         out["endogenous"]["state"] = probes.endogenous_probe(features, state, episode, seed, mlp=False)
         out["positions"] = {
-            name: probes.classification_probe(features, labels, episode, seed, protocol.probe_mlp)
+            name: probes.classification_probe(features, labels[pick], episode, seed, protocol.probe_mlp)
             for name, labels in position_labels(dataset).items()
         }
         return out
@@ -378,7 +396,7 @@ def run_probes(
         features, physics, episode, seed, protocol.probe_mlp
     )
     for name, labels in probes.exogenous_labels(dataset).items():
-        scored = probes.exogenous_probe(features, labels, episode, seed, protocol.probe_mlp)
+        scored = probes.exogenous_probe(features, labels[pick], episode, seed, protocol.probe_mlp)
         if scored is not None:
             out["exogenous"][name] = scored
     if has_environment(dataset) and protocol.probe_states > 1 and protocol.probe_contents > 1:
