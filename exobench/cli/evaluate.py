@@ -145,7 +145,7 @@ def learners_cmd() -> None:
 @click.option("--size", "sizes", default=None, help="Grid sizes, 4..8, comma-separated.")
 @click.option("--method", default=None, help="Learners, comma-separated, or `all`.")
 @click.option("--samples", type=click.IntRange(200), default=None, help="Dataset size [default 500000].")
-@click.option("--steps", type=click.IntRange(0), default=None, help="Pre-training steps [protocol: 3000].")
+@click.option("--steps", type=click.IntRange(0), default=None, help="Pre-training steps [protocol: 2000].")
 @click.option("--seeds", default=None, type=click.IntRange(1, 100), help="Seeds 0..N-1 [default 1].")
 @click.option("--device", default="auto", show_default=True)
 @click.option("--root", default="datasets", show_default=True, type=click.Path(file_okay=False))

@@ -9,6 +9,8 @@ cache, and resident memory does not grow with the dataset.
 from __future__ import annotations
 
 import json
+import os
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -149,7 +151,7 @@ class Dataset:
             if mm.shape == shape:
                 return mm
         cache.parent.mkdir(exist_ok=True)
-        tmp = cache.with_name("pixels.tmp.npy")
+        tmp = cache.with_name(f"pixels.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp.npy")  # parallel runs
         mm = np.lib.format.open_memmap(tmp, mode="w+", dtype=np.uint8, shape=shape)
         row = 0
         for shard in self.shards:
@@ -181,7 +183,8 @@ class Sampler:
     ``x`` is ``(B, 3 * frame_stack, H, W)`` uint8 (frames t-2, t-1, t, repeated at the
     episode start); ``k`` is uniform in 1..max_k, cut so that t+k stays in the episode
     (ACRO's multi-step inverse model). Everything is gathered from the memory map.
-    Each batch also holds ``reward`` and ``discount`` of step t, ``state`` and
+    Each batch also holds ``reward`` and ``discount`` of step t (a transition to t+1:
+    with ``max_k > 1`` they do not belong to ``next_obs``), ``state`` and
     ``next_state`` (the state vectors of t and t+k), and with ``sequence=True``
     ``action_seq`` ``(B, max_k, A)``: a_t..a_{t+k-1}, zero after k.
     """

@@ -130,10 +130,15 @@ def run_table(
     echo=print,
 ) -> dict[str, Path]:
     """Generate what is missing, run every (task, size, method, seed), write gridworld.{md,csv,json,png}."""
+    from exobench.harness.learners import learners
     from exobench.harness.runner import RunKey, run_one
     from exobench.harness.training import resolve_device
 
     device = resolve_device(device)
+    skipped = [m for m in methods if learners.get(m).end_to_end]
+    if skipped:
+        echo(f"skipping {', '.join(skipped)}: trained through offline RL, which the gridworlds do not run")
+        methods = [m for m in methods if m not in skipped]
     out.mkdir(parents=True, exist_ok=True)
     results = []
     for task in tasks:

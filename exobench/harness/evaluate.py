@@ -12,7 +12,7 @@ from exobench.errors import ConfigError
 from exobench.harness.learners import learner_names, learners
 from exobench.harness.protocols import Protocol
 from exobench.harness.report import write_report
-from exobench.harness.runner import RunKey, check_dataset, run_one
+from exobench.harness.runner import RunKey, check_dataset, has_environment, run_one
 
 
 def resolve_methods(method: str) -> list[str]:
@@ -20,8 +20,12 @@ def resolve_methods(method: str) -> list[str]:
     names = learner_names() if method == "all" else [m.strip() for m in method.split(",") if m.strip()]
     if not names:
         raise ConfigError("--method is empty; name a learner (see `exobench learners`) or `all`")
+    from exobench.harness.learners import Learner
+
     for name in names:
-        learners.get(name)  # UnknownNameError lists the choices
+        cls = learners.get(name)  # UnknownNameError lists the choices
+        if not (isinstance(cls, type) and issubclass(cls, Learner)):
+            raise ConfigError(f"{name!r} is not an exobench Learner subclass (got {cls!r})")
     return names
 
 
@@ -116,8 +120,14 @@ def evaluate(
         f"{len(keys)} run(s): {len(methods)} method(s) x {len(datasets)} dataset(s) x {len(seeds)} seed(s), "
         f"protocol {protocol.name}, device {device}, backend {backend} -> {out}"
     )
-    for key in keys:
-        check_dataset(Dataset(key.dataset), key.method)  # bad input fails before any run starts
+    for key in keys:  # bad input fails before any run starts
+        dataset = Dataset(key.dataset)
+        check_dataset(dataset, key.method)
+        if learners.get(key.method).end_to_end and not has_environment(dataset):
+            raise ConfigError(
+                f"{key.method} trains through offline RL, which {dataset.metadata['dataset_id']} cannot run "
+                "(no environment to evaluate in); leave it out of --method"
+            )
     if backend == "local":
         for i, key in enumerate(keys, 1):
             log.info("start %s %s seed %d", key.method, key.dataset, key.seed)

@@ -5,7 +5,9 @@
 * exogenous: accuracy of predicting each exogenous label (background or corner image
   id, video id, the grid's controlled cell) from phi, against chance (the majority
   label's share of the test rows). Labels are per episode, so these probes fit on the
-  first 80% of every episode and score on the last 20%;
+  first 80% of every episode and score on the last 20%; what identifies an episode other
+  than its distractor can leak into them, so read them against the ``state`` learner,
+  whose margin over chance measures that leak;
 * invariance: cosine similarity of phi between the same physics state rendered with
   different exogenous content and between different states with the same content,
   computed exactly by re-rendering states (the paper's quantitative analysis).
@@ -41,16 +43,19 @@ def _subsample(rng: np.random.Generator, *arrays: np.ndarray, limit: int = MAX_R
     return tuple(a[keep] for a in arrays)
 
 
-def episode_split(episode: np.ndarray, held_out: float = 0.2) -> np.ndarray:
-    """True for test rows: the last ``held_out`` share of the episodes (at least one).
+def episode_split(episode: np.ndarray, held_out: float = 0.2, seed: int = 0) -> np.ndarray:
+    """True for test rows: a seeded random ``held_out`` share of the episodes (at least one).
 
-    With a single episode, the last ``held_out`` share of its rows.
+    Random, not the last ones: medium-expert datasets put their expert episodes last, and
+    medium-replay is in training order. With a single episode, the last ``held_out`` share
+    of its rows.
     """
     episodes = np.unique(episode)
     if len(episodes) < 2:
         return within_episode_split(episode, held_out)
     n_test = max(1, round(len(episodes) * held_out))
-    return np.isin(episode, episodes[-n_test:])
+    test = np.random.default_rng(seed).permutation(episodes)[:n_test]
+    return np.isin(episode, test)
 
 
 def within_episode_split(episode: np.ndarray, held_out: float = 0.2) -> np.ndarray:
@@ -81,7 +86,7 @@ def endogenous_probe(
     from sklearn.neural_network import MLPRegressor
 
     rng = np.random.default_rng(seed)
-    test = episode_split(episode)
+    test = episode_split(episode, seed=seed)
     x_tr, y_tr = _subsample(rng, features[~test], targets[~test])
     x_te, y_te = _subsample(rng, features[test], targets[test])
     x_tr, x_te = _standardise(x_tr, x_te)
@@ -154,7 +159,7 @@ def classification_probe(
     from sklearn.neural_network import MLPClassifier
 
     rng = np.random.default_rng(seed)
-    test = episode_split(episode)
+    test = episode_split(episode, seed=seed)
     x_tr, y_tr = _subsample(rng, features[~test], labels[~test], limit=CLASSIFY_ROWS)
     x_te, y_te = _subsample(rng, features[test], labels[test], limit=CLASSIFY_ROWS // 2)
     x_tr, x_te = _standardise(x_tr, x_te)

@@ -82,13 +82,13 @@ def leaderboard(results: list[dict[str, Any]]) -> str:
     if not rows:
         return "no finished runs\n"
     lines = []
-    by_suite: dict[str, list[dict]] = defaultdict(list)
-    for row in rows:
-        by_suite[row["suite"] or "?"].append(row)
-    for suite, srows in sorted(by_suite.items()):
+    by_suite: dict[tuple[str, str], list[dict]] = defaultdict(list)
+    for row in rows:  # runs of different protocols are never averaged together
+        by_suite[(row["suite"] or "?", row["protocol"])].append(row)
+    for (suite, protocol), srows in sorted(by_suite.items()):
         datasets = sorted({r["dataset"] for r in srows})
         methods = sorted({r["method"] for r in srows})
-        lines += [f"### {suite}: normalised score (mean ± std over seeds)", ""]
+        lines += [f"### {suite}, protocol {protocol}: normalised score (mean ± std over seeds)", ""]
         lines.append("| method | " + " | ".join(datasets) + " | mean |")
         lines.append("| --- |" + " ---: |" * (len(datasets) + 1))
         for m in methods:
@@ -98,10 +98,15 @@ def leaderboard(results: list[dict[str, Any]]) -> str:
                 cells.append(_fmt(ms))
                 if ms:
                     means.append(ms[0])
-            mean = f"{np.mean(means):.1f}" if means else "-"
+            # A mean over only some datasets would not compare with the others' means.
+            mean = (
+                f"{np.mean(means):.1f}"
+                if len(means) == len(datasets)
+                else f"- ({len(means)}/{len(datasets)})"
+            )
             lines.append(f"| {m} | " + " | ".join(cells) + f" | {mean} |")
         lines.append("")
-    lines += ["### probes (mean over datasets and seeds)", ""]
+    lines += ["### probes (mean over datasets, seeds and protocols)", ""]
     lines.append(
         "| method | state R² (ridge) | state R² (MLP) | exo accuracy − chance | invariance gap | runs |"
     )

@@ -27,7 +27,7 @@ from exobench.harness.learners import Learner, LearnerSpec, learners, make_learn
 from exobench.harness.protocols import Protocol
 from exobench.harness.rollout import rerender_features, run_episodes
 from exobench.harness.td3bc import TD3BC, FeatureBatches, TD3BCConfig
-from exobench.harness.training import pretrain, resolve_device, to_torch
+from exobench.harness.training import pretrain, resolve_device, restore_rng, rng_state, to_torch
 
 PROBE_ROWS = 40_000  # observations embedded for the probes when there is no offline RL
 NEED_KEYS = {
@@ -127,10 +127,10 @@ def train_td3bc(
     curve: list[dict[str, float]] = []
     start = 0
     if checkpoint.is_file():
-        state = torch.load(checkpoint, map_location=agent.device, weights_only=False)
+        state = torch.load(checkpoint, map_location="cpu", weights_only=False)
         agent.load_state_dict(state["agent"])
         rng_holder.bit_generator.state = state["rng"]
-        torch.set_rng_state(state["torch_rng"])
+        restore_rng(state)
         curve, start = state["curve"], int(state["step"])
     window: list[dict[str, float]] = []
     log_every = max(1, min(250, steps // 20))
@@ -149,7 +149,7 @@ def train_td3bc(
                     {
                         "agent": agent.state_dict(),
                         "rng": rng_holder.bit_generator.state,
-                        "torch_rng": torch.get_rng_state(),
+                        **rng_state(),
                         "curve": curve,
                         "step": step + 1,
                     },
@@ -179,6 +179,7 @@ def run_one(
     config_now = {
         "method": key.method,
         "dataset": dataset_id,
+        "dataset_spec": dataset.metadata.get("spec"),  # the id leaves out size, episodes, seed: the spec not
         "seed": key.seed,
         "protocol": protocol.to_dict(),
     }
@@ -187,7 +188,10 @@ def run_one(
             (folder / stale).unlink(missing_ok=True)
     if config_path.is_file():
         before = json.loads(config_path.read_text())
-        if before != json.loads(json.dumps(config_now)):
+        now = json.loads(json.dumps(config_now))
+        if "dataset_spec" not in before:  # folders written before the spec was recorded
+            now.pop("dataset_spec")
+        if before != now:
             raise ConfigError(
                 f"{folder} holds a run of {key.method} with protocol {before['protocol']['name']!r}"
                 " and other settings; pick another --out, or pass --overwrite to redo it"
@@ -332,7 +336,7 @@ def run_one(
         "learner": {
             "class": f"{type(learner).__module__}:{type(learner).__qualname__}",
             "reference": learner.reference,
-            "summary": (type(learner).__doc__ or "").strip().splitlines()[0],
+            "summary": ((type(learner).__doc__ or "").strip().splitlines() or [""])[0],
             "feature_dim": learner.feature_dim,
             "pretrains": learner.pretrains,
         },
@@ -349,7 +353,13 @@ def run_one(
         },
         "seed": key.seed,
         "protocol": protocol.to_dict(),
-        "td3bc": config.to_dict() if rl_possible else None,
+        "td3bc": (
+            {**config.to_dict(), "batch_size": protocol.end_to_end_batch, "steps": protocol.end_to_end_steps}
+            if learner.end_to_end
+            else {**config.to_dict(), "steps": protocol.td3bc_steps}
+        )
+        if rl_possible
+        else None,
         "device": device,
         "torch_threads": torch.get_num_threads(),
         "versions": versions(),

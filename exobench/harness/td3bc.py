@@ -1,8 +1,11 @@
 """TD3+BC (Fujimoto and Gu, NeurIPS 2021) on frozen features, or end to end with the encoder (DrQ+BC).
 
-Hyper-parameters are CORL's and ACRO's code: alpha 2.5, discount 0.99, tau 0.005,
-policy noise 0.2 clipped at 0.5, policy delay 2, batch 256, Adam 3e-4, 256-256 MLPs,
-features normalised by the dataset's mean and std. The actor loss is
+Hyper-parameters are CORL's (``algorithms/offline/td3_bc.py``): alpha 2.5, discount 0.99,
+tau 0.005, policy noise 0.2 clipped at 0.5, policy delay 2, batch 256, Adam 3e-4, 256-256
+MLPs, features normalised by the dataset's mean and std. (ACRO's DrQ+BC code uses the same
+alpha, batch and learning rate, but 1024-unit critics and tau 0.01.) End to end, the target
+critic reads a slowly updated copy of the encoder (tau as above), where DrQ-v2 feeds the
+online encoder to the target; the actor reads detached features in both. The actor loss is
 ``-lambda * Q(s, pi(s)).mean() + mse(pi(s), a)`` with ``lambda = alpha / |Q|.mean()``.
 """
 
@@ -152,7 +155,8 @@ class TD3BC:
         if self.encoder is not None:
             self.encoder.load_state_dict(state["encoder"])
             self.encoder_target.load_state_dict(state["encoder_target"])
-        self.mean, self.std, self.updates = state["mean"], state["std"], int(state["updates"])
+        self.mean, self.std = state["mean"].to(self.device), state["std"].to(self.device)
+        self.updates = int(state["updates"])
 
 
 class FeatureBatches:

@@ -23,6 +23,12 @@ def resolve_device(device: str) -> str:
         return "cuda" if torch.cuda.is_available() else "cpu"
     if device.startswith("cuda") and not torch.cuda.is_available():
         raise ConfigError(f"device {device!r} is not available here (no CUDA); use --device cpu or auto")
+    if device.startswith("cuda:"):
+        index = device.split(":", 1)[1]
+        if not index.isdigit() or int(index) >= torch.cuda.device_count():
+            raise ConfigError(
+                f"device {device!r}: this machine has {torch.cuda.device_count()} GPU(s), cuda:0.."
+            )
     if device == "mps" and not torch.backends.mps.is_available():
         raise ConfigError("device 'mps' is not available here; use --device cpu or auto")
     try:
@@ -30,6 +36,20 @@ def resolve_device(device: str) -> str:
     except RuntimeError as err:
         raise ConfigError(f"unknown device {device!r}: {err}") from None
     return device
+
+
+def rng_state() -> dict[str, Any]:
+    """Torch's CPU (and CUDA) generator states, for a checkpoint."""
+    out: dict[str, Any] = {"torch_rng": torch.get_rng_state()}
+    if torch.cuda.is_available() and torch.cuda.is_initialized():
+        out["cuda_rng"] = torch.cuda.get_rng_state_all()
+    return out
+
+
+def restore_rng(state: dict[str, Any]) -> None:
+    torch.set_rng_state(state["torch_rng"].cpu())
+    if "cuda_rng" in state and torch.cuda.is_available():
+        torch.cuda.set_rng_state_all([s.cpu() for s in state["cuda_rng"]])
 
 
 def to_torch(batch: dict[str, np.ndarray], device: str) -> dict[str, torch.Tensor]:
@@ -83,11 +103,11 @@ def pretrain(
     curve: list[dict[str, float]] = []
     start_step = 0
     if checkpoint is not None and checkpoint.is_file():
-        state = torch.load(checkpoint, map_location=device, weights_only=False)
+        state = torch.load(checkpoint, map_location="cpu", weights_only=False)
         learner.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
         sampler.rng.bit_generator.state = state["sampler_rng"]
-        torch.set_rng_state(state["torch_rng"])
+        restore_rng(state)
         curve, start_step = state["curve"], int(state["step"])
     log_every = math.gcd(max(1, log_every), max(1, checkpoint_every))  # checkpoints fall on log points
     window: list[dict[str, float]] = []
@@ -98,6 +118,7 @@ def pretrain(
     for step in range(start_step, steps):
         batch = to_torch(sampler.sample(), device)
         loss, metrics = learner.loss(batch)
+        metrics = {**metrics, "loss": loss.item()}
         if not torch.isfinite(loss):
             raise FloatingPointError(f"{learner.name}: loss became {float(loss)} at step {step}")
         optimizer.zero_grad(set_to_none=True)
@@ -107,7 +128,8 @@ def pretrain(
         window.append(metrics)
         bar.update(1)
         if len(window) == log_every or step == steps - 1:
-            point = {k: float(np.nanmean([m[k] for m in window])) for k in window[0]}
+            keys = sorted({k for m in window for k in m})
+            point = {k: float(np.nanmean([m[k] for m in window if k in m])) for k in keys}
             point["step"] = step + 1
             curve.append(point)
             bar.set_postfix(loss=f"{point['loss']:.4f}")
@@ -122,7 +144,7 @@ def pretrain(
                     "model": learner.state_dict(),
                     "optimizer": optimizer.state_dict(),
                     "sampler_rng": sampler.rng.bit_generator.state,
-                    "torch_rng": torch.get_rng_state(),
+                    **rng_state(),
                     "curve": curve,
                     "step": step + 1,
                 },
