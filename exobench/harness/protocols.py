@@ -3,8 +3,9 @@
 ``paper`` follows the paper (100k pre-training steps at batch 256 with the paper's
 encoder, 10 evaluation episodes) and is meant for GPUs. ``quick`` finishes one method
 on one dataset in about half an hour on a 2-core CPU: a narrower, more strided encoder
-(16 channels, strides 2-2-1-1, 128 features), 2,000 pre-training steps at batch 64 and
-20,000 TD3+BC steps (a 2-core CPU does about 2-4 pre-training and 60-120 TD3+BC steps/s); its numbers are
+(16 channels, strides 2-2-1-1, 128 features), 1,000 pre-training steps at batch 64 and
+5,000 TD3+BC steps (measured: 10 minutes for ACRO on a 10k-step 84x84 dataset on this 2-core
+CPU while another job ran); its numbers are
 for checking a pipeline and comparing methods coarsely, not for quoting as the paper's.
 ``test`` is a few steps of everything, for CI.
 """
@@ -67,15 +68,15 @@ PROTOCOLS = {
     ),
     "quick": Protocol(
         "quick",
-        pretrain_steps=2000,
+        pretrain_steps=1000,
         batch_size=64,
         encoder=QUICK_ENCODER,
-        td3bc_steps=20_000,
-        end_to_end_steps=2000,
+        td3bc_steps=5000,
+        end_to_end_steps=1000,
         end_to_end_batch=64,
         eval_episodes=5,
-        notes="CPU budget: small encoder (16 ch, strides 2-2-1-1, 128-d), 2k pre-training and 20k TD3+BC "
-        "steps; not the paper's numbers",
+        notes="CPU budget: small encoder (16 ch, strides 2-2-1-1, 128-d), 1k pre-training and 5k TD3+BC "
+        "steps (drq: 1k end to end); not the paper's numbers",
     ),
     "gridworld": Protocol(
         "gridworld",
