@@ -23,6 +23,8 @@ lint: venv
 
 bench: venv
 	$(BIN)/python benchmarks/bench_distractors.py
+	$(BIN)/python benchmarks/bench_generate.py
+	$(BIN)/python benchmarks/bench_peer.py
 
 system-deps:
 	@missing=""; \

@@ -39,7 +39,28 @@ def _csv(value: str | None) -> list[str] | None:
     default=None,
     help="Share of uniform random actions mixed into the medium/expert policies (0-1).",
 )
-@click.option("--workers", type=int, default=0, help="Render processes [default: all cores].")
+@click.option(
+    "--workers",
+    type=click.IntRange(min=0),
+    default=0,
+    help="Render processes (local), or the most tasks at once (ray) [default: all cores; ray: all its CPUs].",
+)
+@click.option(
+    "--backend",
+    type=click.Choice(["local", "ray"]),
+    default="local",
+    show_default=True,
+    help="Where shards render: worker processes on this machine, or one task per shard on a Ray cluster "
+    "(pip install 'exobench[ray]'). Shards are byte-identical either way.",
+)
+@click.option(
+    "--address",
+    default=None,
+    metavar="ADDR",
+    help="With --backend ray: the running cluster to use (host:6379, ray://host:10001, or auto for the one "
+    "`ray start` began here) [default: start a private local cluster for this run]. On several machines, "
+    "--out must be a folder every node mounts at the same path.",
+)
 @click.option(
     "--policies",
     type=click.Path(file_okay=False),
@@ -63,6 +84,8 @@ def generate_cmd(
     exo_mask,
     random_share,
     workers,
+    backend,
+    address,
     policies,
     out,
     resume,
@@ -72,7 +95,8 @@ def generate_cmd(
 
     Behaviour trajectories are collected once per (task, quality) and rendered into every
     variant by restoring each physics state. Each dataset folder gets metadata.json,
-    shard_*.h5 and preview.png.
+    shard_*.h5 and preview.png. With --backend ray each shard is a Ray task, retried when its
+    worker dies; a stopped run, either backend, finishes with --resume.
     """
     import os
 
@@ -89,14 +113,29 @@ def generate_cmd(
         "exo_mask": exo_mask,
         "random_share": random_share,
     }
+    if address is not None and backend != "ray":
+        raise ConfigError(f"--address {address} needs --backend ray (the local backend runs on this machine)")
     specs = plan(benchmarks, suite, preset, _csv(tasks), _csv(variants), _csv(qualities), overrides)
-    workers = workers or os.cpu_count() or 1
+    if backend == "local":
+        workers = workers or os.cpu_count() or 1
+        where = f"{workers} worker(s)"
+    else:
+        cluster = f"the Ray cluster at {address}" if address else "a local Ray cluster"
+        where = f"{f'{workers} worker(s)' if workers else 'a worker per CPU'} on {cluster}"
     click.echo(
-        f"{len(specs)} datasets of suite {suite!r}{f' (preset {preset})' if preset else ''} -> {out}, "
-        f"{workers} worker(s)"
+        f"{len(specs)} datasets of suite {suite!r}{f' (preset {preset})' if preset else ''} -> {out}, {where}"
     )
     try:
-        report = generate(specs, out, workers=workers, resume=resume, overwrite=overwrite, policies=policies)
+        report = generate(
+            specs,
+            out,
+            workers=workers or None,
+            resume=resume,
+            overwrite=overwrite,
+            policies=policies,
+            backend=backend,
+            address=address,
+        )
     except OSError as err:  # a full disk while writing trajectories or metadata
         raise ConfigError(
             f"writing under {out} failed: {err}; free some space or pick another --out"

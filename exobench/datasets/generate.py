@@ -3,17 +3,16 @@
 Each (task, quality) is collected once as physics trajectories; every variant of it
 renders the same trajectories by restoring each physics state, so the variants
 share actions, rewards and states exactly and differ only in exogenous information.
-Shards of episodes are rendered by a pool of worker processes (one renderer each,
-``LP_NUM_THREADS=1``), each written atomically; the output does not depend on the
-number of workers, and ``resume`` skips the shards already written.
+Shards of episodes are rendered by a backend (``exobench.datasets.backends``): a pool of
+local worker processes or the tasks of a Ray cluster, one renderer per worker process,
+``LP_NUM_THREADS=1``. Each shard is written atomically; its bytes depend neither on the
+backend nor on the number of workers, and ``resume`` skips the shards already written.
 """
 
 from __future__ import annotations
 
 import inspect
 import json
-import multiprocessing
-import os
 import shlex
 import shutil
 import sys
@@ -26,6 +25,7 @@ import numpy as np
 
 from exobench.collectors.behaviour import behaviour_episodes, load_card, policies_dir
 from exobench.collectors.trajectories import load_episode
+from exobench.datasets.backends import Backend, make_backend
 from exobench.datasets.shards import FORMAT_VERSION, ShardBuilder, shard_is_complete
 from exobench.envs.suites import get_variant
 from exobench.errors import ConfigError
@@ -70,10 +70,6 @@ class DatasetSpec:
 
 # -- workers ---------------------------------------------------------------------
 _ENVS: dict[str, Any] = {}
-
-
-def _worker_init() -> None:
-    os.environ["LP_NUM_THREADS"] = "1"  # one llvmpipe thread per worker process
 
 
 def _env_for(spec: DatasetSpec):
@@ -153,7 +149,9 @@ def _provenance(env) -> dict[str, Any]:
     }
 
 
-def _metadata(spec: DatasetSpec, folder: Path, files: list[Path], card: dict | None, command: str) -> dict:
+def _metadata(
+    spec: DatasetSpec, folder: Path, files: list[Path], card: dict | None, command: str, backend: Backend
+) -> dict:
     import h5py
 
     shards = sorted(folder.glob("shard_*.h5"))
@@ -200,9 +198,10 @@ def _metadata(spec: DatasetSpec, folder: Path, files: list[Path], card: dict | N
         "behaviour_policy": quality_card,
         "trajectory_seeds": "episode k of quality q: dm_control reset from episode_seed(seed, k, 'task')",
         "versions": provenance["versions"],
-        "renderer": provenance["renderer"],
+        "renderer": {**provenance["renderer"], **backend.renderer_config()},
         "assets": sorted(assets.values(), key=lambda a: a["id"]),
         "command": command,
+        "generation": backend.describe(),
     }
 
 
@@ -224,16 +223,22 @@ def _preview(folder: Path) -> Path:
 def generate(
     specs: list[DatasetSpec],
     out: str | Path,
-    workers: int = 1,
+    workers: int | None = 1,
     resume: bool = False,
     overwrite: bool = False,
     policies: str | Path | None = None,
     progress: bool = True,
     command: str | None = None,
+    backend: str | Backend = "local",
+    address: str | None = None,
 ) -> GenerateReport:
-    """Build every dataset of ``specs`` under ``out``; report what was written."""
-    from tqdm.auto import tqdm
+    """Build every dataset of ``specs`` under ``out``; report what was written.
 
+    ``backend`` renders the shards: ``local`` (``workers`` processes; 0 or None: all cores),
+    ``ray`` (a Ray cluster: the one at ``address``, else a private local one; ``workers``
+    caps the tasks running at once, 0 or None: the cluster's CPUs), or a ``Backend``,
+    which the caller closes. The shards' bytes are the same whichever renders them.
+    """
     out = Path(out)
     ids = [spec.id for spec in specs]
     if len(set(ids)) != len(ids):
@@ -246,6 +251,26 @@ def generate(
     except OSError as err:
         raise ConfigError(f"cannot write to the output folder {out}: {err}") from None
     command = command or " ".join(shlex.quote(a) for a in sys.argv)
+    runner = make_backend(backend, workers, address)  # before any work: a bad address fails at once
+    try:
+        return _generate(specs, out, runner, resume, overwrite, policies, progress, command)
+    finally:
+        if runner is not backend:
+            runner.close()
+
+
+def _generate(
+    specs: list[DatasetSpec],
+    out: Path,
+    runner: Backend,
+    resume: bool,
+    overwrite: bool,
+    policies: str | Path | None,
+    progress: bool,
+    command: str,
+) -> GenerateReport:
+    from tqdm.auto import tqdm
+
     summaries: dict[str, dict[str, Any]] = {}
     trajectory_cache = out / "_trajectories"
     # Phase 1: what to render. Trajectories are collected here, once per (task, quality).
@@ -284,7 +309,8 @@ def generate(
             if resume and shard_is_complete(path):
                 continue
             episodes = list(range(i, min(i + spec.episodes_per_shard, len(files))))
-            jobs.append((spec, [str(files[e]) for e in episodes], episodes, str(path)))
+            # Absolute paths: a Ray worker's working folder is not this process's.
+            jobs.append((spec, [str(files[e].absolute()) for e in episodes], episodes, str(path.absolute())))
     # Phase 2: render every shard of every dataset on the pool; finish each dataset when its last shard lands.
     left = dict.fromkeys(pending, 0)
     for job in jobs:
@@ -294,7 +320,7 @@ def generate(
     def finish(dataset_id: str) -> None:
         spec, folder, files, card = pending[dataset_id]
         tmp = folder / "metadata.json.tmp"
-        tmp.write_text(json.dumps(_metadata(spec, folder, files, card, command), indent=2))
+        tmp.write_text(json.dumps(_metadata(spec, folder, files, card, command, runner), indent=2))
         tmp.replace(folder / "metadata.json")
         _preview(folder)
         summaries[dataset_id] = {
@@ -305,15 +331,17 @@ def generate(
         }
 
     start = time.perf_counter()
-    pool = None
-    if workers > 1 and len(jobs) > 1:
-        pool = multiprocessing.get_context("spawn").Pool(min(workers, len(jobs)), initializer=_worker_init)
     bar = tqdm(total=len(jobs), desc="render shards", unit="shard", disable=not progress)
+    results = runner.map_unordered(render_shard, jobs)
     try:
         for dataset_id in [d for d, n in left.items() if n == 0]:
             finish(dataset_id)
-        results = pool.imap_unordered(render_shard, jobs) if pool else map(render_shard, jobs)
         for path, n, _ in results:
+            if not Path(path).is_file():
+                raise ConfigError(
+                    f"{path} was written where this process cannot see it: on a cluster of several "
+                    "machines --out must be a folder that every node mounts at the same path"
+                )
             dataset_id = Path(path).parent.name
             frames[dataset_id] += n
             left[dataset_id] -= 1
@@ -322,10 +350,8 @@ def generate(
             if left[dataset_id] == 0:
                 finish(dataset_id)
     finally:
+        results.close()  # local: running shards finish; ray: the rest are cancelled
         bar.close()
-        if pool is not None:
-            pool.close()
-            pool.join()
     elapsed = time.perf_counter() - start
     report = [summaries[spec.id] for spec in specs if spec.id in summaries]
     return GenerateReport(report, sum(frames.values()), elapsed)
