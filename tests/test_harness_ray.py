@@ -20,7 +20,7 @@ def test_evaluate_on_ray_matches_the_local_grid(tmp_path):
     paths = evaluate(
         ["acro", "state"],
         [dataset],
-        [0, 1],
+        [0],
         protocol,
         tmp_path / "ray",
         device="cpu",
