@@ -25,6 +25,7 @@ bench: venv
 	$(BIN)/python benchmarks/bench_distractors.py
 	$(BIN)/python benchmarks/bench_generate.py
 	$(BIN)/python benchmarks/bench_peer.py
+	$(BIN)/python benchmarks/bench_loader.py
 
 system-deps:
 	@missing=""; \
