@@ -19,6 +19,23 @@ KINDS = [
     "multi-agent-grid",
 ]
 
+# The paper's methods (ACRO, its ablations and baselines) and the two references, as registered.
+PAPER_METHODS = (
+    "acro",
+    "inverse-1step",
+    "bc",
+    "acro-kemb",
+    "acro-seq",
+    "drq",
+    "curl",
+    "driml",
+    "homer",
+    "ac-state",
+    "autoencoder",
+    "random",
+    "state",
+)
+
 
 def run_episode(env, steps: int, seed: int = 0, episode: int | None = None):
     """Frames, infos and actions of ``steps`` seeded random steps."""

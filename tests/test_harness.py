@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 import torch
-from conftest import tiny_dataset
+from conftest import PAPER_METHODS, tiny_dataset
 
 from exobench.datasets import load
 from exobench.harness import get_protocol, learner_names, make_learner
@@ -35,21 +35,7 @@ def corner_ds(corner):
 
 
 def test_registry_has_the_paper_methods():
-    for name in (
-        "acro",
-        "inverse-1step",
-        "bc",
-        "acro-kemb",
-        "acro-seq",
-        "drq",
-        "curl",
-        "driml",
-        "homer",
-        "ac-state",
-        "autoencoder",
-        "random",
-        "state",
-    ):
+    for name in PAPER_METHODS:
         assert name in learner_names()
         assert learners.get(name).__doc__.strip(), f"{name} needs a docstring naming its paper"
 

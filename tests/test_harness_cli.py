@@ -11,7 +11,7 @@ import textwrap
 
 import h5py
 import pytest
-from conftest import tiny_dataset
+from conftest import PAPER_METHODS, tiny_dataset
 
 
 def exobench(*args: str, env=None) -> subprocess.CompletedProcess:
@@ -34,21 +34,7 @@ def root(tmp_path_factory):
 def test_learners_lists_every_method():
     out = exobench("learners")
     assert out.returncode == 0
-    for name in (
-        "acro",
-        "inverse-1step",
-        "bc",
-        "acro-kemb",
-        "acro-seq",
-        "drq",
-        "curl",
-        "driml",
-        "homer",
-        "ac-state",
-        "autoencoder",
-        "random",
-        "state",
-    ):
+    for name in PAPER_METHODS:
         assert f"\n{name} " in "\n" + out.stdout
 
 

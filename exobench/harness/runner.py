@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,7 +26,7 @@ from exobench.harness.learners import Learner, LearnerSpec, learners, make_learn
 from exobench.harness.protocols import Protocol
 from exobench.harness.rollout import rerender_features, run_episodes
 from exobench.harness.td3bc import TD3BC, FeatureBatches, TD3BCConfig
-from exobench.harness.training import pretrain, resolve_device, restore_rng, rng_state, to_torch
+from exobench.harness.training import pretrain, resolve_device, restore_rng, rng_state, save_atomic, to_torch
 
 PROBE_ROWS = 40_000  # observations embedded for the probes when there is no offline RL
 NEED_KEYS = {
@@ -105,12 +104,6 @@ def _logger(folder: Path) -> logging.Logger:
     return log
 
 
-def _save(obj: Any, path: Path) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(obj, tmp)
-    os.replace(tmp, path)
-
-
 def train_td3bc(
     agent: TD3BC,
     sample,
@@ -145,7 +138,7 @@ def train_td3bc(
             curve.append(point)
             window = []
             if (step + 1) % every < log_every or step == steps - 1:
-                _save(
+                save_atomic(
                     {
                         "agent": agent.state_dict(),
                         "rng": rng_holder.bit_generator.state,

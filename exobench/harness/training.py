@@ -63,7 +63,8 @@ def to_torch(batch: dict[str, np.ndarray], device: str) -> dict[str, torch.Tenso
     return out
 
 
-def _save_atomic(obj: Any, path: Path) -> None:
+def save_atomic(obj: Any, path: Path) -> None:
+    """``torch.save`` to a temporary name, then rename: a killed run never leaves half a checkpoint."""
     tmp = path.with_name(path.name + ".tmp")
     torch.save(obj, tmp)
     os.replace(tmp, path)
@@ -139,7 +140,7 @@ def pretrain(
             and ((step + 1) % checkpoint_every == 0 or step == steps - 1)
             and not window
         ):
-            _save_atomic(
+            save_atomic(
                 {
                     "model": learner.state_dict(),
                     "optimizer": optimizer.state_dict(),
